@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(footfall VERSION 0.1.0 LANGUAGES C CXX)
+
+# Foot placement as a service. Rings (each a target, each depends only on the rings inside it):
+#   footfall::core     server/core     pure math, GLM only
+#   footfall::level    server/level    Embree scenes, loaders, LevelStore
+#   footfall::proto    proto/          generated protobuf + gRPC code
+#   footfall::service  server/service  gRPC adapters
+#   footfall::client   client/         the engine-side library (never links Embree)
+
+option(FOOTFALL_BUILD_TESTS "Build the test suite" ON)
+option(FOOTFALL_BUILD_TOOLS "Build benchmark, load and replay tools" ON)
+set(FOOTFALL_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
+    CACHE PATH "Real levels and motion capture used by tests (absent: those tests are skipped)")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+
+find_package(Threads REQUIRED)
+find_package(glm REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(embree 3 CONFIG REQUIRED)
+find_package(TinyGLTF CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(spdlog CONFIG REQUIRED)
+
+# Our own code: warnings as errors. Generated code is compiled without -Werror.
+function(footfall_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror
+                                           -Wno-missing-field-initializers)
+endfunction()
+
+add_subdirectory(proto)
+add_subdirectory(server)
+add_subdirectory(client)
+if(FOOTFALL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

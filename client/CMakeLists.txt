@@ -1,0 +1,1 @@
+# footfall::client: the engine-side library (issue 4). Never links Embree.

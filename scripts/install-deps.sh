@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs every package footfall needs to build, test and run, from Debian 12's archive.
+# Idempotent: packages already present are left alone. Run as root (or with sudo).
+#   scripts/install-deps.sh            build + test dependencies (the default)
+#   scripts/install-deps.sh --runtime  only the shared libraries the server binary needs
+set -euo pipefail
+
+build_packages=(
+  build-essential cmake ninja-build pkg-config git ca-certificates
+  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
+  libembree-dev libglm-dev libtinygltf-dev nlohmann-json3-dev
+  libcli11-dev libspdlog-dev libfmt-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libbullet-dev
+  librsvg2-bin
+)
+runtime_packages=(
+  libgrpc++1.51 libprotobuf32 libembree3-3 libspdlog1.10 libfmt9 ca-certificates
+)
+
+packages=("${build_packages[@]}")
+if [[ "${1:-}" == "--runtime" ]]; then packages=("${runtime_packages[@]}"); fi
+
+sudo_cmd=()
+if [[ "$(id -u)" != 0 ]]; then sudo_cmd=(sudo); fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]} == 0)); then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,42 @@
+// The solver's only view of the world: cast a batch of rays, get the nearest hit of each.
+// Implemented by server/level/Level (Embree) and, in tests, by analytic planes and steps.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include <glm/vec3.hpp>
+
+namespace footfall::core {
+
+inline constexpr uint32_t kAllLayers = 0xFFFFFFFFu;
+
+// A ray in world space.
+struct GroundRay {
+  glm::vec3 origin{0.0f};               // world space, meters
+  glm::vec3 direction{0.0f, -1.0f, 0};  // world space, unit length (callers normalize)
+  float max_distance_m = 1.0f;          // [Limit: > 0] along `direction`
+  uint32_t layer_mask = kAllLayers;     // bit i: the ray sees triangles on layer i
+};
+
+// The nearest hit of a ray, or a miss (`hit == false`, other fields unspecified).
+struct GroundHit {
+  bool hit = false;
+  float distance_m = 0.0f;           // meters from the origin along the unit direction
+  glm::vec3 point{0.0f};             // world space, meters
+  glm::vec3 normal{0.0f, 1.0f, 0};   // world space, unit, facing the ray (dot(normal, dir) <= 0)
+  uint32_t layer = 0;                // 0..31
+  uint32_t triangle_index = 0;       // in the level's load order
+};
+
+// Thread-safety: implementations must allow concurrent CastRays calls from any thread (a
+// committed Level is immutable). A ray that starts inside a closed mesh reports the first
+// surface it crosses (back faces are hit too). Rays of zero length or with a zero direction miss.
+class GroundQuery {
+ public:
+  virtual ~GroundQuery() = default;
+  // hits.size() must equal rays.size(). Rays of one call may be traced together as packets.
+  virtual void CastRays(std::span<const GroundRay> rays, std::span<GroundHit> hits) const = 0;
+};
+
+}  // namespace footfall::core

@@ -1,0 +1,16 @@
+# footfall::level: Embree scenes, level file loaders, LevelStore, the demo level. No gRPC.
+add_library(footfall_level STATIC
+  embree_device.cc
+  mesh_data.cc
+  level.cc
+  level_store.cc
+  level_file.cc
+  obj_loader.cc
+  gltf_loader.cc
+  demo_level.cc
+)
+add_library(footfall::level ALIAS footfall_level)
+footfall_warnings(footfall_level)
+target_include_directories(footfall_level PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(footfall_level PUBLIC footfall::core embree PRIVATE TinyGLTF::TinyGLTF
+                      spdlog::spdlog)

@@ -1,0 +1,4 @@
+footfall_add_test(footfall_core_tests
+  SOURCES settings_test.cc
+  LIBS footfall::core
+  LABELS core)
