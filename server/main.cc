@@ -1,1 +1,86 @@
-int main() { return 0; }
+// footfall-server: flags, wiring, signals. Nothing else.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "server/service/server.h"
+
+int main(int argc, char** argv) {
+  footfall::service::ServerOptions options;
+  std::vector<std::string> levels;
+  bool no_demo = false;
+  std::string log_level = "info";
+  footfall::service::Limits& limits = options.limits;
+
+  CLI::App app{"footfall-server: foot placement as a service (gRPC, Embree)"};
+  app.add_option("--listen", options.listen, "host:port (port 0 picks one) or unix:/path")
+      ->capture_default_str();
+  app.add_option("--asset-root", options.asset_root, "LoadLevel paths are relative to this folder")
+      ->capture_default_str();
+  app.add_option("--level", levels, "ID=PATH, loaded at startup (PATH relative to --asset-root)");
+  app.add_option("--threads", options.threads, "worker threads for large frames (0 = all cores)")
+      ->capture_default_str();
+  app.add_flag("--no-demo", no_demo, "do not serve the embedded demo level as 'demo'");
+  app.add_option("--max-characters", limits.max_characters_per_frame, "characters per frame")
+      ->capture_default_str();
+  app.add_option("--max-feet", limits.max_feet_per_character, "feet per character")
+      ->capture_default_str();
+  app.add_option("--max-levels", limits.max_levels, "levels held at once")->capture_default_str();
+  app.add_option("--max-triangles", limits.max_triangles, "triangles per level")
+      ->capture_default_str();
+  app.add_option("--max-upload-bytes", limits.max_upload_bytes, "bytes per level file or upload")
+      ->capture_default_str();
+  app.add_option("--max-message-bytes", limits.max_message_bytes, "bytes per gRPC message")
+      ->capture_default_str();
+  app.add_option("--character-idle-s", limits.character_idle_s,
+                 "stream: forget characters absent this long (seconds)")
+      ->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  for (const std::string& level : levels) {
+    const size_t eq = level.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == level.size()) {
+      std::fprintf(stderr, "--level %s: expected ID=PATH\n", level.c_str());
+      return 2;
+    }
+    options.startup_levels.emplace_back(level.substr(0, eq), level.substr(eq + 1));
+  }
+  options.demo_level = !no_demo;
+
+  // Signals are taken by sigwait below; block them before any thread starts so that every
+  // thread inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  auto server = footfall::service::Server::Start(options);
+  if (!server.ok()) {
+    spdlog::error("cannot start: {}", server.status().message());
+    return 1;
+  }
+  const std::string& address = (*server)->address();
+  std::printf("footfall-server listening on %s\n", address.c_str());
+  for (const auto& info : (*server)->levels().List()) {
+    std::printf("  level '%s' v%llu: %llu triangles\n", info.level_id.c_str(),
+                static_cast<unsigned long long>(info.version),
+                static_cast<unsigned long long>(info.triangle_count));
+  }
+  std::printf("try: build/bin/footfall-cli --server %s raycast demo 0 2 0\n", address.c_str());
+  std::fflush(stdout);
+
+  int signal = 0;
+  sigwait(&signals, &signal);
+  spdlog::info("signal {}: NOT_SERVING, finishing streams, stopping", signal);
+  (*server)->Shutdown();
+  (*server)->Wait();
+  spdlog::info("stopped");
+  return 0;
+}

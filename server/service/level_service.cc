@@ -1,1 +1,139 @@
-// placeholder: being written
+#include "server/service/level_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <fmt/format.h>
+
+#include "server/service/proto_convert.h"
+#include "server/service/status_map.h"
+
+namespace footfall::service {
+namespace {
+
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+grpc::Status CheckLevelId(const std::string& id) {
+  if (id.empty()) return {grpc::StatusCode::INVALID_ARGUMENT, "level_id is empty"};
+  if (id.size() > 256) return {grpc::StatusCode::INVALID_ARGUMENT, "level_id is over 256 bytes"};
+  return grpc::Status::OK;
+}
+
+}  // namespace
+
+LevelService::LevelService(level::LevelStore* store, std::filesystem::path asset_root,
+                           const Limits& limits)
+    : store_(store), asset_root_(std::move(asset_root)), limits_(limits) {
+  load_limits_.max_file_bytes = limits.max_upload_bytes;
+  load_limits_.max_triangles = limits.max_triangles;
+}
+
+grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRequest* request,
+                                     pb::LevelInfo* response) {
+  if (grpc::Status s = CheckLevelId(request->level_id()); !s.ok()) return s;
+  auto rules = FromProto(request->layer_rules());
+  if (!rules.ok()) return ToGrpcStatus(rules.status());
+  auto path = level::ResolveAssetPath(asset_root_, request->path());
+  if (!path.ok()) return ToGrpcStatus(path.status());
+  const auto start = std::chrono::steady_clock::now();
+  auto mesh = level::LoadLevelFile(*path, request->path(), load_limits_);
+  if (!mesh.ok()) {
+    spdlog::warn("LoadLevel {} refused: {}", request->level_id(), mesh.status().message());
+    return ToGrpcStatus(mesh.status());
+  }
+  auto info = store_->Commit(request->level_id(), *mesh, *rules, request->path(),
+                             MillisecondsSince(start));
+  if (!info.ok()) return ToGrpcStatus(info.status());
+  spdlog::info("level {} v{} loaded from {}: {} triangles, {:.1f} ms", info->level_id,
+               info->version, request->path(), info->triangle_count, info->build_ms);
+  ToProto(*info, response);
+  return grpc::Status::OK;
+}
+
+grpc::Status LevelService::UploadLevel(grpc::ServerContext*,
+                                       grpc::ServerReader<pb::UploadLevelChunk>* reader,
+                                       pb::LevelInfo* response) {
+  pb::UploadLevelChunk chunk;
+  if (!reader->Read(&chunk) || !chunk.has_header()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "the first UploadLevel message must be a header"};
+  }
+  const pb::UploadLevelHeader header = chunk.header();
+  if (grpc::Status s = CheckLevelId(header.level_id()); !s.ok()) return s;
+  if (header.expected_triangle_count() > limits_.max_triangles) {
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+            fmt::format("header.expected_triangle_count is {} (limit {})",
+                        header.expected_triangle_count(), limits_.max_triangles)};
+  }
+  auto rules = FromProto(header.layer_rules());
+  if (!rules.ok()) return ToGrpcStatus(rules.status());
+  const auto start = std::chrono::steady_clock::now();
+  level::MeshData mesh;
+  mesh.indices.reserve(header.expected_triangle_count() * 3);
+  uint64_t bytes = 0;
+  size_t chunk_index = 0;
+  while (reader->Read(&chunk)) {
+    if (!chunk.has_mesh()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              fmt::format("chunks[{}] is not a mesh (only the first message is a header)",
+                          chunk_index)};
+    }
+    bytes += chunk.ByteSizeLong();
+    if (bytes > limits_.max_upload_bytes) {
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+              fmt::format("upload is over {} bytes at chunks[{}]", limits_.max_upload_bytes,
+                          chunk_index)};
+    }
+    if (core::Status s = AppendMeshChunk(chunk.mesh(), chunk_index, &mesh); !s.ok()) {
+      return ToGrpcStatus(s);
+    }
+    if (mesh.triangle_count() > limits_.max_triangles) {
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+              fmt::format("upload is over {} triangles at chunks[{}]", limits_.max_triangles,
+                          chunk_index)};
+    }
+    ++chunk_index;
+  }
+  auto info = store_->Commit(header.level_id(), mesh, *rules, "upload:" + header.level_id(),
+                             MillisecondsSince(start));
+  if (!info.ok()) return ToGrpcStatus(info.status());
+  spdlog::info("level {} v{} uploaded: {} chunks, {} triangles, {:.1f} ms", info->level_id,
+               info->version, chunk_index, info->triangle_count, info->build_ms);
+  ToProto(*info, response);
+  return grpc::Status::OK;
+}
+
+grpc::Status LevelService::UnloadLevel(grpc::ServerContext*, const pb::UnloadLevelRequest* request,
+                                       pb::UnloadLevelResponse*) {
+  if (!store_->Unload(request->level_id())) {
+    return {grpc::StatusCode::NOT_FOUND, fmt::format("level '{}' is not loaded", request->level_id())};
+  }
+  spdlog::info("level {} unloaded", request->level_id());
+  return grpc::Status::OK;
+}
+
+grpc::Status LevelService::ListLevels(grpc::ServerContext*, const pb::ListLevelsRequest*,
+                                      pb::ListLevelsResponse* response) {
+  for (const level::LevelInfo& info : store_->List()) ToProto(info, response->add_levels());
+  return grpc::Status::OK;
+}
+
+grpc::Status LevelService::Raycast(grpc::ServerContext*, const pb::RaycastRequest* request,
+                                   pb::RaycastResponse* response) {
+  std::shared_ptr<const level::Level> level = store_->Get(request->level_id());
+  if (!level) {
+    return {grpc::StatusCode::NOT_FOUND, fmt::format("level '{}' is not loaded", request->level_id())};
+  }
+  std::vector<core::GroundRay> rays;
+  if (core::Status s = FromProto(*request, limits_, &rays); !s.ok()) return ToGrpcStatus(s);
+  std::vector<core::GroundHit> hits(rays.size());
+  level->CastRays(rays, hits);
+  response->mutable_hits()->Reserve(static_cast<int>(hits.size()));
+  for (const core::GroundHit& hit : hits) ToProto(hit, response->add_hits());
+  response->set_level_version(level->info().version);
+  return grpc::Status::OK;
+}
+
+}  // namespace footfall::service

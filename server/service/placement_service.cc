@@ -1,1 +1,262 @@
-// placeholder: being written
+#include "server/service/placement_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <fmt/format.h>
+
+#include "server/service/proto_convert.h"
+#include "server/service/session.h"
+#include "server/service/status_map.h"
+
+namespace footfall::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+uint64_t MicrosecondsSince(Clock::time_point start) {
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - start).count());
+}
+
+grpc::Status UnknownLevel(const std::string& id) {
+  return {grpc::StatusCode::NOT_FOUND, fmt::format("level '{}' is not loaded", id)};
+}
+
+grpc::Status ShuttingDown() { return {grpc::StatusCode::UNAVAILABLE, "server is shutting down"}; }
+
+// One Correct call: the decoded frame and the level snapshot it is solved against.
+struct CorrectCall {
+  DecodedFrame frame;
+  std::shared_ptr<const level::Level> level;
+  Clock::time_point start;
+};
+
+}  // namespace
+
+// One StreamCorrections stream. Keeps exactly one read in flight, so a client that sends faster
+// than it reads never blocks: while a frame is being solved or written, newer frames replace the
+// pending one (latest wins) and the dropped ones are counted. Buffers: read_, pending_, work_
+// and write_, reused for the stream's life (memory stays bounded).
+class PlacementService::StreamReactor final
+    : public grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
+ public:
+  explicit StreamReactor(PlacementService* service)
+      : service_(service), session_(service->defaults_, service->limits_) {
+    service_->Register(this);
+    StartRead(&read_);
+  }
+
+  void OnReadDone(bool ok) override {
+    enum class Next { kNothing, kRead, kProcessAndRead, kFinish } next = Next::kNothing;
+    {
+      std::lock_guard lock(mutex_);
+      if (!ok) {
+        reads_done_ = true;
+        if (!busy_ && !has_pending_) next = Next::kFinish;
+      } else if (busy_) {
+        if (has_pending_) ++skipped_;
+        std::swap(pending_, read_);
+        has_pending_ = true;
+        next = Next::kRead;
+      } else {
+        busy_ = true;
+        std::swap(work_, read_);
+        next = Next::kProcessAndRead;
+      }
+    }
+    switch (next) {
+      case Next::kNothing:
+        break;
+      case Next::kRead:
+        StartRead(&read_);
+        break;
+      case Next::kProcessAndRead:
+        StartRead(&read_);
+        Process();
+        break;
+      case Next::kFinish:
+        FinishOnce(grpc::Status::OK);
+        break;
+    }
+  }
+
+  void OnWriteDone(bool ok) override {
+    if (ok) service_->stats_.frames_answered.fetch_add(1, std::memory_order_relaxed);
+    bool process = false;
+    bool finish = false;
+    grpc::Status status = grpc::Status::OK;
+    {
+      std::lock_guard lock(mutex_);
+      if (!ok) {
+        finish = true;
+        status = {grpc::StatusCode::CANCELLED, "write failed: the client went away"};
+      } else if (shutdown_requested_) {
+        finish = true;
+        status = ShuttingDown();
+      } else if (has_pending_) {
+        std::swap(work_, pending_);
+        has_pending_ = false;
+        process = true;
+      } else if (reads_done_) {
+        finish = true;
+      }
+      if (!process) busy_ = false;
+    }
+    if (finish) {
+      FinishOnce(status);
+    } else if (process) {
+      Process();
+    }
+  }
+
+  void OnDone() override {
+    service_->Unregister(this);
+    delete this;
+  }
+
+  // Called by BeginShutdown with the registry locked (the reactor cannot be deleted meanwhile).
+  void RequestShutdown() {
+    bool finish_now = false;
+    {
+      std::lock_guard lock(mutex_);
+      shutdown_requested_ = true;
+      finish_now = !busy_;
+    }
+    if (finish_now) FinishOnce(ShuttingDown());
+  }
+
+ private:
+  // Solves work_ (busy_ is set; only one Process runs at a time).
+  void Process() {
+    start_ = Clock::now();
+    write_.Clear();
+    write_.set_frame_id(work_.frame_id());
+    level_ = service_->store_->Get(work_.level_id());
+    core::Status status = level_ ? session_.Prepare(work_)
+                                 : core::NotFound(fmt::format("level '{}' is not loaded",
+                                                              work_.level_id()));
+    if (!status.ok()) {
+      const grpc::Status grpc_status = ToGrpcStatus(status);
+      write_.set_error(grpc_status.error_message());
+      write_.set_error_code(static_cast<int32_t>(grpc_status.error_code()));
+      level_.reset();
+      Write();
+      return;
+    }
+    service_->solver_.Solve(*level_, session_.states(), &session_.frame(), [this] {
+      EncodeCorrections(session_.frame(), &write_);
+      write_.set_level_version(level_->info().version);
+      level_.reset();
+      Write();
+    });
+  }
+
+  void Write() {
+    {
+      std::lock_guard lock(mutex_);
+      write_.set_skipped_frames(skipped_);
+      service_->stats_.frames_skipped.fetch_add(skipped_, std::memory_order_relaxed);
+      skipped_ = 0;
+    }
+    write_.set_server_time_us(MicrosecondsSince(start_));
+    StartWrite(&write_);
+  }
+
+  void FinishOnce(const grpc::Status& status) {
+    if (finished_.exchange(true)) return;
+    Finish(status);
+  }
+
+  PlacementService* service_;
+  Session session_;
+  pb::PoseFrame read_;     // the read in flight
+  pb::PoseFrame pending_;  // newest frame received while busy (has_pending_)
+  pb::PoseFrame work_;     // the frame being solved
+  pb::CorrectionFrame write_;
+  std::shared_ptr<const level::Level> level_;  // snapshot for work_, held while solving
+  Clock::time_point start_;
+
+  std::mutex mutex_;  // guards the flags and counters below
+  bool busy_ = false;  // a frame is being solved or written
+  bool has_pending_ = false;
+  bool reads_done_ = false;
+  bool shutdown_requested_ = false;
+  uint64_t skipped_ = 0;
+  std::atomic<bool> finished_{false};
+};
+
+PlacementService::PlacementService(level::LevelStore* store, WorkerPool* pool,
+                                   const core::SolverSettings& defaults, const Limits& limits)
+    : store_(store), defaults_(defaults), limits_(limits) {
+  solver_.pool = pool;
+}
+
+PlacementService::~PlacementService() = default;
+
+grpc::ServerUnaryReactor* PlacementService::Correct(grpc::CallbackServerContext* context,
+                                                    const pb::PoseFrame* request,
+                                                    pb::CorrectionFrame* response) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (shutting_down_.load()) {
+    reactor->Finish(ShuttingDown());
+    return reactor;
+  }
+  auto call = std::make_unique<CorrectCall>();
+  call->start = Clock::now();
+  call->level = store_->Get(request->level_id());
+  if (!call->level) {
+    reactor->Finish(UnknownLevel(request->level_id()));
+    return reactor;
+  }
+  if (core::Status s = DecodeFrame(*request, defaults_, limits_, &call->frame); !s.ok()) {
+    reactor->Finish(ToGrpcStatus(s));
+    return reactor;
+  }
+  CorrectCall* raw = call.release();
+  solver_.Solve(*raw->level, {}, &raw->frame, [this, raw, reactor, request, response] {
+    std::unique_ptr<CorrectCall> owned(raw);
+    EncodeCorrections(owned->frame, response);
+    response->set_frame_id(request->frame_id());
+    response->set_level_version(owned->level->info().version);
+    response->set_server_time_us(MicrosecondsSince(owned->start));
+    stats_.frames_answered.fetch_add(1, std::memory_order_relaxed);
+    reactor->Finish(grpc::Status::OK);
+  });
+  return reactor;
+}
+
+grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame>* PlacementService::StreamCorrections(
+    grpc::CallbackServerContext*) {
+  if (shutting_down_.load()) {
+    // A reactor that finishes at once: the stream is refused with UNAVAILABLE.
+    class Refused final : public grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
+     public:
+      Refused() { Finish(ShuttingDown()); }
+      void OnDone() override { delete this; }
+    };
+    return new Refused();
+  }
+  stats_.streams_opened.fetch_add(1, std::memory_order_relaxed);
+  return new StreamReactor(this);
+}
+
+void PlacementService::Register(StreamReactor* reactor) {
+  std::lock_guard lock(streams_mutex_);
+  streams_.insert(reactor);
+  stats_.active_streams.fetch_add(1, std::memory_order_relaxed);
+}
+
+void PlacementService::Unregister(StreamReactor* reactor) {
+  std::lock_guard lock(streams_mutex_);
+  streams_.erase(reactor);
+  stats_.active_streams.fetch_sub(1, std::memory_order_relaxed);
+}
+
+void PlacementService::BeginShutdown() {
+  shutting_down_.store(true);
+  std::lock_guard lock(streams_mutex_);
+  for (StreamReactor* reactor : streams_) reactor->RequestShutdown();
+}
+
+}  // namespace footfall::service

@@ -1,1 +1,104 @@
-// placeholder: being written
+#include "server/service/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <fmt/format.h>
+#include <thread>
+
+#include "server/level/demo_level.h"
+#include "server/level/level_file.h"
+
+namespace footfall::service {
+namespace {
+
+constexpr const char* kServiceNames[] = {"", "footfall.v1.LevelService",
+                                         "footfall.v1.FootPlacementService"};
+
+void SetServing(grpc::Server* server, bool serving) {
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  if (health == nullptr) return;
+  for (const char* name : kServiceNames) health->SetServingStatus(name, serving);
+}
+
+}  // namespace
+
+core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
+  std::unique_ptr<Server> s(new Server());
+  s->device_ = std::make_unique<level::EmbreeDevice>();
+  s->store_ = std::make_unique<level::LevelStore>(*s->device_, options.limits.max_levels);
+  const size_t threads =
+      options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  s->pool_ = std::make_unique<WorkerPool>(threads);
+
+  if (options.demo_level) {
+    auto info = s->store_->Commit("demo", level::BuildDemoLevel(), {}, "embedded demo level");
+    if (!info.ok()) return info.status();
+  }
+  level::LoadLimits load_limits;
+  load_limits.max_file_bytes = options.limits.max_upload_bytes;
+  load_limits.max_triangles = options.limits.max_triangles;
+  for (const auto& [id, relative] : options.startup_levels) {
+    auto path = level::ResolveAssetPath(options.asset_root, relative);
+    if (!path.ok()) return path.status();
+    const auto start = std::chrono::steady_clock::now();
+    auto mesh = level::LoadLevelFile(*path, relative, load_limits);
+    if (!mesh.ok()) return mesh.status();
+    const double parse_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+            .count();
+    auto info = s->store_->Commit(id, *mesh, {}, relative, parse_ms);
+    if (!info.ok()) return info.status();
+    spdlog::info("level {} loaded from {}: {} triangles in {:.1f} ms", id, relative,
+                 info->triangle_count, info->build_ms);
+  }
+
+  s->level_service_ =
+      std::make_unique<LevelService>(s->store_.get(), options.asset_root, options.limits);
+  s->placement_ = std::make_unique<PlacementService>(s->store_.get(), s->pool_.get(),
+                                                     options.defaults, options.limits);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int selected_port = 0;
+  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &selected_port);
+  builder.SetMaxReceiveMessageSize(options.limits.max_message_bytes);
+  builder.SetMaxSendMessageSize(options.limits.max_message_bytes);
+  builder.RegisterService(s->level_service_.get());
+  builder.RegisterService(s->placement_.get());
+  s->server_ = builder.BuildAndStart();
+  const bool is_unix = options.listen.rfind("unix:", 0) == 0;
+  if (!s->server_ || (!is_unix && selected_port == 0)) {
+    return core::Status(core::StatusCode::kUnavailable,
+                        fmt::format("cannot listen on {}", options.listen));
+  }
+  s->port_ = selected_port;
+  if (is_unix) {
+    s->address_ = options.listen;
+  } else {
+    const std::string host = options.listen.substr(0, options.listen.rfind(':'));
+    s->address_ = fmt::format("{}:{}", host, selected_port);
+  }
+  SetServing(s->server_.get(), true);
+  return s;
+}
+
+Server::~Server() { Shutdown(); }
+
+void Server::Shutdown(std::chrono::milliseconds grace) {
+  std::call_once(shutdown_once_, [&] {
+    if (!server_) return;
+    SetServing(server_.get(), false);
+    placement_->BeginShutdown();
+    server_->Shutdown(std::chrono::system_clock::now() + grace);
+  });
+}
+
+void Server::Wait() {
+  if (server_) server_->Wait();
+}
+
+}  // namespace footfall::service

@@ -1,1 +1,10 @@
-# Service tests start a real server on port 0 and talk to it through real stubs.
+# Service tests start a real server on port 0 and talk to it through real stubs with deadlines.
+footfall_add_test(footfall_service_tests
+  SOURCES level_service_test.cc placement_test.cc stream_test.cc
+  LIBS footfall::service
+  LABELS service)
+footfall_add_test(footfall_server_binary_tests
+  SOURCES server_binary_test.cc
+  LIBS footfall::proto footfall::grpc_std_proto
+  LABELS service)
+add_dependencies(footfall_server_binary_tests footfall-server)

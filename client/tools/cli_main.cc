@@ -1,0 +1,126 @@
+// footfall-cli: call a footfall server from a shell (health, levels, load, unload, raycast,
+// correct one foot). Every call has a deadline (--timeout-ms).
+#include <CLI/CLI.hpp>
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include "footfall/v1/level.grpc.pb.h"
+#include "footfall/v1/placement.grpc.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "google/protobuf/util/json_util.h"
+
+namespace pb = footfall::v1;
+
+namespace {
+
+std::string ToJson(const google::protobuf::Message& message) {
+  std::string json;
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = true;
+  options.preserve_proto_field_names = true;
+  (void)google::protobuf::util::MessageToJsonString(message, &json, options);
+  return json;
+}
+
+int Report(const grpc::Status& status, const google::protobuf::Message& answer) {
+  if (!status.ok()) {
+    std::fprintf(stderr, "error %d: %s\n", static_cast<int>(status.error_code()),
+                 status.error_message().c_str());
+    return 1;
+  }
+  std::printf("%s", ToJson(answer).c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string server = "127.0.0.1:50051";
+  int timeout_ms = 5000;
+  CLI::App app{"footfall-cli: talk to a footfall server"};
+  app.add_option("--server", server, "address (host:port or unix:/path)")->capture_default_str();
+  app.add_option("--timeout-ms", timeout_ms, "deadline of each call")->capture_default_str();
+  app.require_subcommand(1);
+
+  auto* health = app.add_subcommand("health", "grpc.health.v1 Check of the whole server");
+  auto* levels = app.add_subcommand("levels", "list the loaded levels");
+  std::string id, path;
+  auto* load = app.add_subcommand("load", "load a level file (relative to the server's asset root)");
+  load->add_option("id", id)->required();
+  load->add_option("path", path)->required();
+  auto* unload = app.add_subcommand("unload", "unload a level");
+  unload->add_option("id", id)->required();
+  float x = 0, y = 0, z = 0;
+  auto* raycast = app.add_subcommand("raycast", "cast one ray straight down from X Y Z (meters)");
+  raycast->add_option("level", id)->required();
+  raycast->add_option("x", x)->required();
+  raycast->add_option("y", y)->required();
+  raycast->add_option("z", z)->required();
+  auto* correct =
+      app.add_subcommand("correct", "correct one foot whose ankle is at X Y Z (meters), no toe");
+  correct->add_option("level", id)->required();
+  correct->add_option("x", x)->required();
+  correct->add_option("y", y)->required();
+  correct->add_option("z", z)->required();
+  CLI11_PARSE(app, argc, argv);
+
+  auto channel = grpc::CreateChannel(server, grpc::InsecureChannelCredentials());
+  auto level_stub = pb::LevelService::NewStub(channel);
+  auto placement_stub = pb::FootPlacementService::NewStub(channel);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(timeout_ms));
+
+  if (*health) {
+    auto stub = grpc::health::v1::Health::NewStub(channel);
+    grpc::health::v1::HealthCheckResponse answer;
+    return Report(stub->Check(&context, grpc::health::v1::HealthCheckRequest(), &answer), answer);
+  }
+  if (*levels) {
+    pb::ListLevelsResponse answer;
+    return Report(level_stub->ListLevels(&context, pb::ListLevelsRequest(), &answer), answer);
+  }
+  if (*load) {
+    pb::LoadLevelRequest request;
+    request.set_level_id(id);
+    request.set_path(path);
+    pb::LevelInfo answer;
+    return Report(level_stub->LoadLevel(&context, request, &answer), answer);
+  }
+  if (*unload) {
+    pb::UnloadLevelRequest request;
+    request.set_level_id(id);
+    pb::UnloadLevelResponse answer;
+    return Report(level_stub->UnloadLevel(&context, request, &answer), answer);
+  }
+  if (*raycast) {
+    pb::RaycastRequest request;
+    request.set_level_id(id);
+    pb::Ray* ray = request.add_rays();
+    ray->mutable_origin()->set_x(x);
+    ray->mutable_origin()->set_y(y);
+    ray->mutable_origin()->set_z(z);
+    ray->mutable_direction()->set_y(-1.0f);
+    pb::RaycastResponse answer;
+    return Report(level_stub->Raycast(&context, request, &answer), answer);
+  }
+  pb::PoseFrame frame;
+  frame.set_level_id(id);
+  frame.set_frame_id(1);
+  pb::CharacterPose* character = frame.add_characters();
+  character->set_character_id(1);
+  character->mutable_root_position()->set_x(x);
+  character->mutable_root_position()->set_y(y - 0.08f);
+  character->mutable_root_position()->set_z(z);
+  character->mutable_root_rotation()->set_w(1.0f);
+  pb::FootPose* foot = character->add_feet();
+  foot->mutable_ankle_position()->set_x(x);
+  foot->mutable_ankle_position()->set_y(y);
+  foot->mutable_ankle_position()->set_z(z);
+  foot->mutable_ankle_rotation()->set_w(1.0f);
+  foot->set_contact_weight(1.0f);
+  pb::CorrectionFrame answer;
+  return Report(placement_stub->Correct(&context, frame, &answer), answer);
+}

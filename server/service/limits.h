@@ -1,0 +1,23 @@
+// Limits the service enforces at its boundary. Every one is a server flag (main.cc) with the
+// safe default given here.
+#pragma once
+
+#include <cstdint>
+
+namespace footfall::service {
+
+struct Limits {
+  uint32_t max_characters_per_frame = 20'000;  // more: RESOURCE_EXHAUSTED for the frame
+  uint32_t max_feet_per_character = 16;        // more: that character's error
+  uint32_t max_rays_per_request = 1'000'000;   // Raycast; more: RESOURCE_EXHAUSTED
+  float max_coordinate_m = 1.0e6f;             // |x|, |y|, |z| of any position, meters
+  float max_speed_mps = 1.0e4f;                // |root_velocity|, meters per second
+  float quaternion_tolerance = 1.0e-2f;        // accepted | |q| - 1 |
+  uint64_t max_upload_bytes = 1ull << 30;      // UploadLevel, all chunks together, bytes
+  uint64_t max_triangles = 50'000'000;         // per level (load or upload)
+  uint32_t max_levels = 64;                    // levels held at once
+  int max_message_bytes = 64 << 20;            // gRPC receive limit per message, bytes
+  double character_idle_s = 10.0;              // stream: forget characters absent this long
+};
+
+}  // namespace footfall::service

@@ -1,0 +1,69 @@
+// Server: wires the level store, the worker pool and both services into one gRPC server with
+// grpc.health.v1 and server reflection. main.cc and the service tests both use it, so tests
+// exercise exactly what the binary runs.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "server/core/settings.h"
+#include "server/core/status.h"
+#include "server/level/embree_device.h"
+#include "server/level/level_store.h"
+#include "server/service/level_service.h"
+#include "server/service/limits.h"
+#include "server/service/placement_service.h"
+#include "server/service/worker_pool.h"
+
+namespace footfall::service {
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";  // host:port (port 0 = pick one) or unix:/path
+  std::filesystem::path asset_root = ".";  // LoadLevel paths are relative to it
+  // Loaded before the port opens: (level id, path relative to asset_root).
+  std::vector<std::pair<std::string, std::string>> startup_levels;
+  bool demo_level = true;  // serve the embedded demo level as "demo"
+  size_t threads = 0;      // worker threads for large frames; 0 = hardware concurrency
+  Limits limits;
+  core::SolverSettings defaults;
+};
+
+class Server {
+ public:
+  // Loads the startup levels, opens the port, reports SERVING. Errors: a startup level that
+  // does not load (its status), a port that cannot be bound (UNAVAILABLE).
+  static core::StatusOr<std::unique_ptr<Server>> Start(const ServerOptions& options);
+  ~Server();
+
+  // "127.0.0.1:43121" (the selected port) or "unix:/path".
+  const std::string& address() const { return address_; }
+  int port() const { return port_; }
+
+  // Health NOT_SERVING, streams finished with UNAVAILABLE, then the server stops (waiting at
+  // most `grace` for calls in flight). Idempotent.
+  void Shutdown(std::chrono::milliseconds grace = std::chrono::milliseconds(2000));
+  // Blocks until Shutdown has been called and the server has stopped.
+  void Wait();
+
+  level::LevelStore& levels() { return *store_; }
+  const PlacementStats& placement_stats() const { return placement_->stats(); }
+
+ private:
+  Server() = default;
+  std::unique_ptr<level::EmbreeDevice> device_;
+  std::unique_ptr<level::LevelStore> store_;
+  std::unique_ptr<WorkerPool> pool_;
+  std::unique_ptr<LevelService> level_service_;
+  std::unique_ptr<PlacementService> placement_;
+  std::unique_ptr<grpc::Server> server_;
+  std::string address_;
+  int port_ = 0;
+  std::once_flag shutdown_once_;
+};
+
+}  // namespace footfall::service
