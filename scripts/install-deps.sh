@@ -14,7 +14,8 @@ build_packages=(
   librsvg2-bin
 )
 runtime_packages=(
-  libgrpc++1.51 libprotobuf32 libembree3-3 libspdlog1.10 libfmt9 ca-certificates
+  libgrpc++1.51 libgrpc29 libprotobuf32 libembree3-3 libtinygltf2d libspdlog1.10 libfmt9
+  ca-certificates
 )
 
 packages=("${build_packages[@]}")

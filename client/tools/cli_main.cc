@@ -76,7 +76,10 @@ int main(int argc, char** argv) {
   if (*health) {
     auto stub = grpc::health::v1::Health::NewStub(channel);
     grpc::health::v1::HealthCheckResponse answer;
-    return Report(stub->Check(&context, grpc::health::v1::HealthCheckRequest(), &answer), answer);
+    const int code =
+        Report(stub->Check(&context, grpc::health::v1::HealthCheckRequest(), &answer), answer);
+    // Non-zero unless SERVING, so that container health checks can use it as is.
+    return code != 0 ? code : (answer.status() == answer.SERVING ? 0 : 3);
   }
   if (*levels) {
     pb::ListLevelsResponse answer;

@@ -1,0 +1,17 @@
+# docker compose -f docker/compose.yaml up --build
+# Serves the demo level plus any level files put in ./assets (load them with
+# `footfall-cli load ID PATH`, or add `--level ID=PATH` to `command`).
+services:
+  footfall:
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+    image: footfall:latest
+    ports:
+      - "50051:50051"
+    volumes:
+      - ../assets:/assets:ro
+    command: []
+    stop_signal: SIGTERM
+    stop_grace_period: 10s
+    restart: unless-stopped
