@@ -1,5 +1,9 @@
 # footfall::core: pure math. GLM only: no gRPC, no Embree, no I/O.
 add_library(footfall_core STATIC
+  contact.cc
+  foot_lock.cc
+  foot_rotation.cc
+  footprint.cc
   settings.cc
   solver.cc
 )

@@ -1,1 +1,560 @@
-// placeholder: being written
+#include "server/core/solver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <glm/geometric.hpp>
+#include <limits>
+#include <new>
+#include <type_traits>
+
+#include "server/core/contact.h"
+#include "server/core/conventions.h"
+#include "server/core/foot_lock.h"
+#include "server/core/foot_rotation.h"
+#include "server/core/footprint.h"
+#include "server/core/smoothing.h"
+
+namespace footfall::core {
+namespace {
+
+constexpr float kPi = 3.14159265358979323846f;
+constexpr float kRadPerDeg = kPi / 180.0f;
+constexpr glm::vec3 kDown{0.0f, -1.0f, 0.0f};
+constexpr float kNoCeiling = std::numeric_limits<float>::infinity();
+
+// Ceiling rule: re-casts through a slab (top face, then the inner bottom face) and one spare.
+constexpr int kMaxCeilingPasses = 4;
+// A re-cast starts this far under the rejected hit so that it does not hit the same face again.
+constexpr float kRecastGap_m = 1e-3f;
+// The capsule rays start at least this far above the tallest climbable step.
+constexpr float kBodyStartMargin_m = 0.05f;
+// No step probe below this horizontal speed: there is no "ahead".
+constexpr float kMinStepProbeSpeed_mps = 0.05f;
+// Plant prediction: a foot descending slower than this is not yet landing (use the default).
+constexpr float kMinDescentSpeed_mps = 0.05f;
+constexpr float kDefaultDescentSpeed_mps = 0.5f;
+constexpr float kMaxPlantTime_s = 1.0f;
+
+constexpr size_t kStackRays = 64;
+constexpr size_t kStackFeet = 8;
+
+// Storage for `count` objects of an implicit-lifetime type: on the stack when count <= N, else in
+// a per-thread buffer that only grows (large characters allocate once per thread, then never).
+// `Tag` keeps call sites apart; SolveCharacter holds at most one Scratch per Tag at a time and is
+// never re-entered on one thread (GroundQuery implementations do not call back into it).
+template <typename T, size_t N, typename Tag>
+class Scratch {
+  static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T>);
+
+ public:
+  explicit Scratch(size_t count) : size_(count) {
+    if (count <= N) {
+      // A byte array begins the lifetime of implicit-lifetime objects in it (C++20, P0593).
+      data_ = std::launder(reinterpret_cast<T*>(storage_));
+    } else {
+      thread_local std::vector<T> heap;
+      if (heap.size() < count) heap.resize(count);
+      data_ = heap.data();
+    }
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+
+  T& operator[](size_t i) { return data_[i]; }
+  std::span<T> span(size_t offset, size_t count) { return {data_ + offset, count}; }
+  size_t size() const { return size_; }
+
+ private:
+  alignas(T) std::byte storage_[N * sizeof(T)];
+  T* data_ = nullptr;
+  size_t size_ = 0;
+};
+
+struct RayTag {};
+struct HitTag {};
+struct CeilingTag {};
+struct IndexTag {};
+struct FootTag {};
+
+// Everything the solver works out for one foot between the phases of a frame.
+struct FootWork {
+  bool toes = false;                   // toes algorithm in use for this foot
+  glm::vec3 reference{0.0f};           // the joint the rays are cast under, world, meters
+  float joint_height_m = 0.0f;         // that joint's height above the sole
+  float animated_sole_y = 0.0f;        // world Y of the animated sole under the reference
+  glm::vec3 flat_forward{0, 0, 1.0f};  // the seed's zFlat
+  glm::vec3 flat_lateral{1.0f, 0, 0};  // the foot's local +X, flattened
+  bool history = false;                // a previous frame of this foot exists (dt > 0)
+  float vertical_speed_mps = 0.0f;     // animated ankle, with history
+  // Live (unlocked, unsmoothed) solution.
+  glm::vec3 live_position{0.0f};
+  glm::quat live_rotation{1.0f, 0, 0, 0};
+  float sole_height_m = 0.0f;  // animated sole above the support plane
+  bool contact_given = false;
+  float contact = 0.0f;
+  // Goal after locking.
+  glm::vec3 goal_position{0.0f};
+  glm::quat goal_rotation{1.0f, 0, 0, 0};
+  float pin_fraction = 0.0f;   // 1 pinned .. 0 live
+  float ground_factor = 0.0f;  // grounded, or held by a pin
+  float base_weight = 0.0f;    // contact * ground_factor (before the reach taper)
+  bool locked = false;
+  int plant_ray = -1;  // index in the plant batch
+  float plant_time_s = 0.0f;
+};
+
+glm::vec3 Horizontal(const glm::vec3& v) { return {v.x, 0.0f, v.z}; }
+
+GroundRay DownRay(const glm::vec3& at, float top_y, float length_m, uint32_t mask) {
+  GroundRay ray;
+  ray.origin = glm::vec3(at.x, top_y, at.z);
+  ray.direction = kDown;
+  ray.max_distance_m = length_m;
+  ray.layer_mask = mask;
+  return ray;
+}
+
+// Casts `rays`, then applies the ceiling rule: a hit above its ray's `max_y` is not ground; the
+// ray is re-cast from just under it (the rays are advanced in place) until it finds ground low
+// enough, leaves its range, or kMaxCeilingPasses re-casts are spent. `gather_*` hold at least
+// rays.size() entries. A re-cast hit's distance_m counts from the re-cast origin.
+void CastWithCeilingRule(const GroundQuery& ground, std::span<GroundRay> rays,
+                         std::span<GroundHit> hits, std::span<const float> max_y,
+                         std::span<GroundRay> gather_rays, std::span<GroundHit> gather_hits,
+                         std::span<uint32_t> gather_index) {
+  ground.CastRays(rays, hits);
+  for (int pass = 0;; ++pass) {
+    size_t count = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      GroundHit& hit = hits[i];
+      if (!hit.hit || hit.point.y <= max_y[i]) continue;
+      hit.hit = false;  // a ceiling, not ground
+      if (pass == kMaxCeilingPasses) continue;
+      const float used = hit.distance_m + kRecastGap_m;
+      const float remaining = rays[i].max_distance_m - used;
+      if (!(remaining > 0.0f)) continue;
+      rays[i].origin += rays[i].direction * used;
+      rays[i].max_distance_m = remaining;
+      gather_rays[count] = rays[i];
+      gather_index[count] = static_cast<uint32_t>(i);
+      ++count;
+    }
+    if (count == 0) return;
+    ground.CastRays(gather_rays.first(count), gather_hits.first(count));
+    for (size_t j = 0; j < count; ++j) hits[gather_index[j]] = gather_hits[j];
+  }
+}
+
+// Pelvis target (<= 0, meters along Y): lowered by what the lowest planted foot needs.
+float PelvisTarget(const SolverSettings& settings, std::span<const FootWork> work,
+                   std::span<const FootInput> feet) {
+  if (!settings.pelvis) return 0.0f;
+  float need = 0.0f;
+  for (size_t i = 0; i < work.size(); ++i) {
+    const float drop = feet[i].ankle_position.y - work[i].goal_position.y;
+    need = std::max(need, work[i].base_weight * std::max(0.0f, drop));
+  }
+  return -std::min(need, settings.pelvis_max_offset_m);
+}
+
+void SolveGroundProbe(const SolverSettings& settings, const CharacterInput& input,
+                      std::span<const GroundHit> body, std::span<const GroundHit> ik_view,
+                      const GroundHit* ahead, GroundProbe* probe) {
+  *probe = GroundProbe{};
+  const SupportPlane support =
+      FitSupportPlane(body, input.root_position, settings.step_min_height_m, 0);
+  if (!support.found) return;
+  probe->grounded = true;
+  const GroundHit& center = body[0];
+  probe->ground_height_m = center.hit ? center.point.y : support.point.y;
+  probe->ground_layer = center.hit ? center.layer : support.layer;
+
+  glm::vec3 fit_point, fit_normal;
+  if (body.size() >= 3 && FitLeastSquaresPlane(body, &fit_point, &fit_normal)) {
+    probe->ground_normal = fit_normal;
+  } else {
+    probe->ground_normal = center.hit ? center.normal : support.normal;
+  }
+  probe->slope_deg = std::acos(std::clamp(probe->ground_normal.y, -1.0f, 1.0f)) / kRadPerDeg;
+
+  bool risers = support.other_surfaces;
+  if (!ik_view.empty()) {
+    const SupportPlane feet_view =
+        FitSupportPlane(ik_view, input.root_position, settings.step_min_height_m, 0);
+    risers = risers || feet_view.other_surfaces;
+    if (ik_view[0].hit && center.hit &&
+        glm::dot(ik_view[0].normal, center.normal) < std::cos(kFlatMaxSlopeDeg * kRadPerDeg)) {
+      risers = true;  // one ray each: the foot layers' surface is not the body layers'
+    }
+  }
+
+  if (ahead != nullptr && ahead->hit) {
+    glm::vec3 base_point = center.hit ? center.point : support.point;
+    glm::vec3 base_normal = center.hit ? center.normal : support.normal;
+    if (base_normal.y < kMinSupportNormalY) base_normal = kUp;
+    const float rise = ahead->point.y - PlaneHeightAt(base_point, base_normal, ahead->point);
+    probe->step_height_m = rise;
+    probe->step_ahead = rise > settings.step_min_height_m;
+    probe->step_climbable = probe->step_ahead && rise < settings.step_max_height_m;
+  }
+
+  if (risers || probe->step_climbable) {
+    probe->surface = SurfaceClass::kStairs;
+  } else if (probe->slope_deg >= kFlatMaxSlopeDeg) {
+    probe->surface = SurfaceClass::kSlope;
+  } else {
+    probe->surface = SurfaceClass::kFlat;
+  }
+}
+
+}  // namespace
+
+void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
+                    const CharacterInput& input, CharacterState* state, CharacterOutput* out) {
+  const size_t foot_count = input.feet.size();
+  out->feet.resize(foot_count);
+  out->pelvis_offset = glm::vec3(0.0f);
+
+  // Time and history. A changed foot count is a new character as far as state goes.
+  float dt = 0.0f;
+  bool continuous = false;
+  if (state != nullptr) {
+    if (state->feet.size() != foot_count) {
+      state->feet.assign(foot_count, FootState{});
+      state->initialized = false;
+      state->pelvis_offset = glm::vec3(0.0f);
+      state->pelvis_velocity_mps = glm::vec3(0.0f);
+      state->pelvis_goal_m = 0.0f;
+    }
+    if (state->initialized) {
+      const double elapsed = input.time_s - state->last_time_s;
+      if (elapsed > 0.0) {
+        dt = static_cast<float>(elapsed);
+        continuous = true;
+      }
+    }
+  }
+  const bool smoothing = state != nullptr && continuous && settings.smoothing_hz > 0.0f;
+  const SpringStep spring = MakeSpringStep(SpringOmega(settings.smoothing_hz), dt);
+
+  // Ray layout of this character: [feet x probes][body][body on ik layers][ahead].
+  const FootprintLayout layout =
+      MakeFootprintLayout(settings.probe_count, settings.probe_heel_offset_m,
+                          settings.probe_ball_offset_m, settings.probe_side_offset_m);
+  const size_t probes = layout.count;
+  const size_t body_rays = probes == 1 ? 1 : 5;
+  const bool ik_view = settings.ik_layer_mask != settings.body_layer_mask;
+  const glm::vec3 velocity_h = Horizontal(input.root_velocity_mps);
+  const float speed_h = glm::length(velocity_h);
+  const bool look_ahead = speed_h >= kMinStepProbeSpeed_mps;
+  const size_t body_base = foot_count * probes;
+  const size_t ik_view_base = body_base + body_rays;
+  const size_t ahead_index = ik_view_base + (ik_view ? body_rays : 0);
+  const size_t ray_count = ahead_index + (look_ahead ? 1 : 0);
+  // Main rays, then the plant rays (one per foot at most), then the gather area for re-casts.
+  const size_t plant_base = ray_count;
+  const size_t gather_base = plant_base + foot_count;
+  const size_t capacity = gather_base + ray_count;
+
+  Scratch<GroundRay, kStackRays * 2, RayTag> rays(capacity);
+  Scratch<GroundHit, kStackRays * 2, HitTag> hits(capacity);
+  Scratch<float, kStackRays, CeilingTag> max_y(ray_count + foot_count);
+  Scratch<uint32_t, kStackRays, IndexTag> gather_index(ray_count);
+  Scratch<FootWork, kStackFeet, FootTag> work(foot_count);
+
+  const glm::vec3 root_forward = FlatForward(input.root_rotation, kFootForwardLocal);
+  const glm::vec3 root_lateral = glm::cross(kUp, root_forward);
+  const float cos_max_tilt = std::cos(settings.max_foot_angle_deg * kRadPerDeg);
+  const float sin_max_tilt = std::sin(settings.max_foot_angle_deg * kRadPerDeg);
+  const float foot_ray_length = settings.ray_start_above_m + settings.ray_length_below_m;
+
+  // Phase 1: every ray of the character.
+  for (size_t i = 0; i < foot_count; ++i) {
+    const FootInput& foot = input.feet[i];
+    FootWork& w = work[i];
+    w = FootWork{};
+    w.toes = settings.algorithm == Algorithm::kToes && foot.toe_position.has_value();
+    w.reference = w.toes ? *foot.toe_position : foot.ankle_position;
+    w.joint_height_m = w.toes ? settings.toe_height_m : settings.foot_height_m;
+    w.animated_sole_y = w.reference.y - w.joint_height_m;
+    w.flat_forward = FlatForward(foot.ankle_rotation, root_forward);
+    w.flat_lateral = glm::cross(kUp, w.flat_forward);
+    for (size_t k = 0; k < probes; ++k) {
+      const glm::vec2 offset = layout.offsets_m[k];
+      const glm::vec3 at = w.reference + w.flat_forward * offset.x + w.flat_lateral * offset.y;
+      rays[i * probes + k] = DownRay(at, w.reference.y + settings.ray_start_above_m,
+                                     foot_ray_length, settings.ik_layer_mask);
+      max_y[i * probes + k] = w.animated_sole_y + settings.step_max_height_m;
+    }
+  }
+  const float body_start =
+      std::max(settings.ray_start_above_m, settings.step_max_height_m + kBodyStartMargin_m);
+  const float body_top = input.root_position.y + body_start;
+  const float body_length = body_start + settings.ray_length_below_m;
+  const float body_ceiling = input.root_position.y + settings.step_max_height_m;
+  const glm::vec3 body_offsets[5] = {glm::vec3(0.0f), root_forward, -root_forward, root_lateral,
+                                     -root_lateral};
+  for (size_t k = 0; k < body_rays; ++k) {
+    const glm::vec3 at = input.root_position + body_offsets[k] * settings.capsule_radius_m;
+    rays[body_base + k] = DownRay(at, body_top, body_length, settings.body_layer_mask);
+    max_y[body_base + k] = body_ceiling;
+    if (ik_view) {
+      rays[ik_view_base + k] = DownRay(at, body_top, body_length, settings.ik_layer_mask);
+      max_y[ik_view_base + k] = body_ceiling;
+    }
+  }
+  if (look_ahead) {
+    const float distance =
+        std::max(settings.capsule_radius_m, speed_h * settings.step_look_ahead_s);
+    const glm::vec3 at = input.root_position + velocity_h * (distance / speed_h);
+    rays[ahead_index] = DownRay(at, body_top, body_length, settings.body_layer_mask);
+    max_y[ahead_index] = kNoCeiling;  // a rise above step_max_height_m is a wall, reported
+  }
+
+  CastWithCeilingRule(ground, rays.span(0, ray_count), hits.span(0, ray_count),
+                      std::span<const float>(&max_y[0], ray_count),
+                      rays.span(gather_base, ray_count), hits.span(gather_base, ray_count),
+                      gather_index.span(0, ray_count));
+
+  // Phase 2: the capsule probe (plant prediction falls back on its ground).
+  SolveGroundProbe(settings, input, hits.span(body_base, body_rays),
+                   ik_view ? hits.span(ik_view_base, body_rays) : std::span<GroundHit>(),
+                   look_ahead ? &hits[ahead_index] : nullptr, &out->ground);
+
+  // Phase 3: each foot's live solution, contact and lock.
+  for (size_t i = 0; i < foot_count; ++i) {
+    const FootInput& foot = input.feet[i];
+    FootWork& w = work[i];
+    FootOutput& o = out->feet[i];
+    o = FootOutput{};
+    const std::span<const GroundHit> foot_hits = hits.span(i * probes, probes);
+    const SupportPlane support = FitSupportPlane(foot_hits, w.reference, settings.step_min_height_m,
+                                                 layout.has_reference_ray ? 0 : -1);
+    const bool grounded =
+        support.found && (layout.has_reference_ray ? foot_hits[0].hit : support.hit_count >= 2);
+    o.grounded = grounded;
+    if (grounded) {
+      const glm::vec3 up = ClampTilt(support.normal, cos_max_tilt, sin_max_tilt);
+      const glm::quat rotation = GroundAlignedRotation(up, w.flat_forward);
+      if (w.toes) {
+        const glm::vec3 toe_target = support.point + up * settings.toe_height_m;
+        const glm::quat delta = rotation * glm::inverse(foot.ankle_rotation);
+        w.live_position = toe_target - delta * (*foot.toe_position - foot.ankle_position);
+      } else {
+        w.live_position = support.point + up * settings.foot_height_m;
+      }
+      w.live_rotation = rotation;
+      w.sole_height_m = w.animated_sole_y - support.point.y;
+      o.ground_point = support.point;
+      o.ground_normal = support.normal;
+      o.ground_layer = support.layer;
+    } else {
+      w.live_position = foot.ankle_position;
+      w.live_rotation = foot.ankle_rotation;
+      w.sole_height_m = std::numeric_limits<float>::infinity();
+      o.ground_point = w.reference - kUp * w.joint_height_m;
+      o.ground_normal = kUp;
+    }
+
+    FootState* fs = state != nullptr ? &state->feet[i] : nullptr;
+    w.history = continuous && fs != nullptr && fs->initialized;
+    // The animated foot's speed: measured over the last frame on a stream; without history the
+    // root's vertical speed stands in for it (a jumping or falling character's feet move with
+    // it, while its horizontal speed says nothing: a planted foot is still as the body passes).
+    float speed = std::abs(input.root_velocity_mps.y);
+    if (w.history) {
+      const glm::vec3 motion = foot.ankle_position - fs->previous_ankle;
+      speed = glm::length(motion) / dt;
+      w.vertical_speed_mps = motion.y / dt;
+    }
+    if (foot.contact_weight.has_value()) {
+      w.contact_given = true;
+      w.contact = std::clamp(*foot.contact_weight, 0.0f, 1.0f);
+    } else {
+      w.contact = grounded ? DerivedContactWeight(w.sole_height_m, speed, settings) : 0.0f;
+    }
+    o.contact_weight = w.contact;
+
+    if (fs != nullptr) {
+      FootLockInput lock_input;
+      lock_input.grounded = grounded;
+      lock_input.contact = w.contact;
+      lock_input.animated_ankle = foot.ankle_position;
+      lock_input.live_position = w.live_position;
+      lock_input.live_rotation = w.live_rotation;
+      lock_input.dt_s = w.history ? dt : 0.0f;
+      const FootLockResult lock = StepFootLock(settings, lock_input, fs);
+      w.goal_position = lock.goal_position;
+      w.goal_rotation = lock.goal_rotation;
+      w.pin_fraction = lock.pin_fraction;
+      w.locked = lock.locked;
+    } else {
+      w.goal_position = w.live_position;
+      w.goal_rotation = w.live_rotation;
+    }
+    w.ground_factor = w.pin_fraction + (1.0f - w.pin_fraction) * (grounded ? 1.0f : 0.0f);
+    w.base_weight = w.contact * w.ground_factor;
+  }
+
+  // Phase 4: the pelvis.
+  const float pelvis_target = PelvisTarget(settings, work.span(0, foot_count), input.feet);
+  float pelvis_y = pelvis_target;
+  if (state != nullptr) {
+    float velocity = 0.0f;
+    if (continuous) {
+      const float previous = state->pelvis_offset.y;
+      if (settings.smoothing_hz > 0.0f) {
+        float residual = previous - state->pelvis_goal_m;
+        velocity = state->pelvis_velocity_mps.y;
+        FollowLinearGoal(residual, velocity, pelvis_target - state->pelvis_goal_m, spring);
+        pelvis_y = pelvis_target + residual;
+      }
+      const float max_step = settings.pelvis_max_speed_mps * dt;
+      if (std::abs(pelvis_y - previous) > max_step) {
+        pelvis_y = previous + std::copysign(max_step, pelvis_y - previous);
+        velocity = (pelvis_y - previous) / dt;
+      }
+      pelvis_y = std::clamp(pelvis_y, -settings.pelvis_max_offset_m, 0.0f);
+    }
+    state->pelvis_offset = glm::vec3(0.0f, pelvis_y, 0.0f);
+    state->pelvis_velocity_mps = glm::vec3(0.0f, velocity, 0.0f);
+    state->pelvis_goal_m = pelvis_target;
+  }
+  out->pelvis_offset = glm::vec3(0.0f, pelvis_y, 0.0f);
+  const glm::vec3 hip = input.root_position + kUp * settings.leg_length_m + out->pelvis_offset;
+
+  // Phase 5: smoothing, reach taper, weights; plant rays for swinging feet.
+  size_t plant_count = 0;
+  for (size_t i = 0; i < foot_count; ++i) {
+    const FootInput& foot = input.feet[i];
+    FootWork& w = work[i];
+    FootOutput& o = out->feet[i];
+    FootState* fs = state != nullptr ? &state->feet[i] : nullptr;
+
+    glm::vec3 position = w.goal_position;
+    glm::quat rotation = w.goal_rotation;
+    glm::vec3 position_rate(0.0f), rotation_rate(0.0f);
+    const bool smooth_foot = smoothing && w.history;
+    if (smooth_foot) {
+      // The animation's own motion (horizontal travel and turning; none while pinned) carries
+      // the output and the previous goal alike. What remains of the goal's change is a jump the
+      // animation did not make (new ground, a lock, a release): the follower chases it.
+      const float carry = 1.0f - w.pin_fraction;
+      const glm::vec3 carried = carry * Horizontal(foot.ankle_position - fs->previous_ankle);
+      const glm::vec3 goal_step = w.goal_position - (fs->goal_position + carried);
+      const glm::vec3 residual_before = fs->smoothed_position - fs->goal_position;
+      glm::vec3 residual = residual_before;
+      position_rate = fs->smoothed_velocity_mps;
+      FollowLinearGoal(residual, position_rate, goal_step, spring);
+      if (w.contact >= kPlantedContact) {
+        // Rate limit while planted: the output moves (beyond the carried animation) at most
+        // planted_max_speed_mps toward its goal.
+        const glm::vec3 move = residual - residual_before + goal_step;
+        const float max_step = settings.planted_max_speed_mps * dt;
+        const float move_length = glm::length(move);
+        if (move_length > max_step) {
+          const glm::vec3 limited = move * (max_step / move_length);
+          residual = residual_before - goal_step + limited;
+          position_rate = limited / dt;
+        }
+      }
+      position = w.goal_position + residual;
+
+      // Turn of the animated heading about +Y since the last frame, radians.
+      const glm::vec3 previous_forward = FlatForward(fs->previous_rotation, w.flat_forward);
+      const float turn = std::atan2(glm::cross(previous_forward, w.flat_forward).y,
+                                    glm::dot(previous_forward, w.flat_forward));
+      const glm::quat carry_turn =
+          turn != 0.0f ? glm::angleAxis(carry * turn, kUp) : glm::quat(1.0f, 0, 0, 0);
+      const glm::quat goal_carried = carry_turn * fs->goal_rotation;
+      glm::vec3 rotation_residual =
+          RotationVector(carry_turn * fs->smoothed_rotation * glm::inverse(goal_carried));
+      const glm::vec3 rotation_step = RotationVector(w.goal_rotation * glm::inverse(goal_carried));
+      rotation_rate = fs->smoothed_angular_velocity_rps;
+      FollowLinearGoal(rotation_residual, rotation_rate, rotation_step, spring);
+      rotation = glm::normalize(QuatFromRotationVector(rotation_residual) * w.goal_rotation);
+    }
+
+    const glm::vec3 blended = glm::mix(foot.ankle_position, position, w.base_weight);
+    const float ground_factor =
+        w.ground_factor * ReachWeight(hip, blended, foot.ankle_position, settings);
+    const float weight_target = w.contact_given ? ground_factor : w.contact * ground_factor;
+    float smoothed_weight = weight_target;
+    float weight_rate = 0.0f;
+    if (smooth_foot) {
+      float residual = fs->smoothed_weight - fs->weight_goal;
+      weight_rate = fs->weight_velocity_per_s;
+      FollowLinearGoal(residual, weight_rate, weight_target - fs->weight_goal, spring);
+      smoothed_weight = std::clamp(weight_target + residual, 0.0f, 1.0f);
+    }
+    const float weight = w.contact_given ? w.contact * smoothed_weight : smoothed_weight;
+
+    o.ik_position = position;
+    o.ik_rotation = rotation;
+    o.position_weight = weight;
+    o.rotation_weight = weight;
+    o.locked = w.locked;
+
+    if (fs != nullptr) {
+      fs->initialized = true;
+      fs->smoothed_position = position;
+      fs->smoothed_velocity_mps = position_rate;
+      fs->smoothed_rotation = rotation;
+      fs->smoothed_angular_velocity_rps = rotation_rate;
+      fs->goal_position = w.goal_position;
+      fs->goal_rotation = w.goal_rotation;
+      fs->smoothed_weight = smoothed_weight;
+      fs->weight_velocity_per_s = weight_rate;
+      fs->weight_goal = weight_target;
+      fs->previous_ankle = foot.ankle_position;
+      fs->previous_rotation = foot.ankle_rotation;
+    }
+
+    if (settings.plant_prediction && !w.locked && w.contact < kSwingContact) {
+      float height;
+      if (o.grounded) {
+        height = w.sole_height_m;
+      } else if (out->ground.grounded) {
+        height = w.animated_sole_y - out->ground.ground_height_m;
+      } else {
+        continue;  // nothing to measure the fall against
+      }
+      const float descent = w.vertical_speed_mps < -kMinDescentSpeed_mps ? -w.vertical_speed_mps
+                                                                         : kDefaultDescentSpeed_mps;
+      w.plant_time_s = std::clamp(height / descent, 0.0f, kMaxPlantTime_s);
+      const glm::vec3 at = w.reference + velocity_h * w.plant_time_s;
+      w.plant_ray = static_cast<int>(plant_count);
+      rays[plant_base + plant_count] = DownRay(at, w.reference.y + settings.ray_start_above_m,
+                                               foot_ray_length, settings.ik_layer_mask);
+      max_y[ray_count + plant_count] = w.animated_sole_y + settings.step_max_height_m;
+      ++plant_count;
+    }
+  }
+
+  // Phase 6: plant prediction needs the feet's heights, so its rays are a second batch.
+  if (plant_count > 0) {
+    CastWithCeilingRule(
+        ground, rays.span(plant_base, plant_count), hits.span(plant_base, plant_count),
+        std::span<const float>(&max_y[ray_count], plant_count), rays.span(gather_base, plant_count),
+        hits.span(gather_base, plant_count), gather_index.span(0, plant_count));
+    for (size_t i = 0; i < foot_count; ++i) {
+      const FootWork& w = work[i];
+      if (w.plant_ray < 0) continue;
+      const GroundHit& hit = hits[plant_base + static_cast<size_t>(w.plant_ray)];
+      if (!hit.hit) continue;
+      FootOutput& o = out->feet[i];
+      o.plant_predicted = true;
+      o.plant_point = hit.point;
+      o.plant_normal = hit.normal;
+      o.plant_time_s = w.plant_time_s;
+    }
+  }
+
+  if (state != nullptr) {
+    state->initialized = true;
+    state->last_time_s = input.time_s;
+  }
+}
+
+}  // namespace footfall::core

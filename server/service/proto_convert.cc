@@ -412,6 +412,7 @@ core::Status ApplySettings(const pb::SolverSettings& p, const char* prefix,
   FOOTFALL_APPLY(capsule_radius_m);
   FOOTFALL_APPLY(step_look_ahead_s);
   FOOTFALL_APPLY(leg_length_m);
+  FOOTFALL_APPLY(planted_max_speed_mps);
 #undef FOOTFALL_APPLY
   return s->Validate(prefix);
 }

@@ -1,0 +1,51 @@
+// Per-character solver state carried across the frames of one stream (the stateful step of
+// SolveCharacter). Owned by the stream's Session, keyed by character_id; one character's state
+// must not be used by two concurrent SolveCharacter calls. A default-constructed state is a first
+// frame: nothing is smoothed and nothing is locked yet.
+#pragma once
+
+#include <glm/gtc/quaternion.hpp>
+#include <glm/vec3.hpp>
+#include <vector>
+
+namespace footfall::core {
+
+// One foot. All positions world space, meters; rotations unit.
+struct FootState {
+  bool initialized = false;  // false: the next frame snaps (no history)
+  // Foot lock (foot_lock.h).
+  bool locked = false;
+  glm::vec3 lock_position{0.0f};  // pinned ik target
+  glm::quat lock_rotation{1.0f, 0, 0, 0};
+  glm::vec3 lock_animated_ankle{0.0f};  // animated ankle when the lock was taken
+  float release_blend = 0.0f;           // [0, 1] 1 = fully on the released pin
+  glm::vec3 release_position{0.0f};     // the pin being blended out of
+  glm::quat release_rotation{1.0f, 0, 0, 0};
+  bool lock_armed = true;  // a new lock may be taken (re-armed at lift-off)
+  // Smoothing (smoothing.h). The smoothed output is goal + residual; the residual absorbs every
+  // jump of the goal that the animation did not make and decays as a critically damped spring.
+  glm::vec3 smoothed_position{0.0f};              // last output ik position
+  glm::vec3 smoothed_velocity_mps{0.0f};          // rate of the position residual (output - goal)
+  glm::quat smoothed_rotation{1.0f, 0, 0, 0};     // last output ik rotation
+  glm::vec3 smoothed_angular_velocity_rps{0.0f};  // rate of the rotation residual, rad/s
+  glm::vec3 goal_position{0.0f};                  // last unsmoothed goal (pin, blend or live)
+  glm::quat goal_rotation{1.0f, 0, 0, 0};
+  float smoothed_weight = 0.0f;        // [0, 1] last smoothed ground factor or weight
+  float weight_velocity_per_s = 0.0f;  // its rate
+  float weight_goal = 0.0f;            // last unsmoothed value it follows
+  // Animation history (speed for derived contact, vertical speed for plant prediction).
+  glm::vec3 previous_ankle{0.0f};              // animated ankle of the last frame
+  glm::quat previous_rotation{1.0f, 0, 0, 0};  // animated ankle rotation of the last frame
+};
+
+// One character. Reset (all feet uninitialized, pelvis zero) when the foot count changes.
+struct CharacterState {
+  bool initialized = false;
+  double last_time_s = 0.0;       // time_s of the last step, seconds
+  std::vector<FootState> feet;    // resized to the input's foot count
+  glm::vec3 pelvis_offset{0.0f};  // smoothed, world, meters
+  glm::vec3 pelvis_velocity_mps{0.0f};
+  float pelvis_goal_m = 0.0f;  // last unsmoothed pelvis offset (Y), meters
+};
+
+}  // namespace footfall::core

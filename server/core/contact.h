@@ -1,0 +1,51 @@
+// Contact and blend weights (seed III-D): how much of the ground correction a foot gets.
+#pragma once
+
+#include <glm/vec3.hpp>
+#include <optional>
+
+#include "server/core/settings.h"
+
+namespace footfall::core {
+
+// Contact thresholds, on the contact weight (given or derived), 0..1.
+inline constexpr float kLockContact = 0.9f;     // a foot whose contact reaches this plants (locks)
+inline constexpr float kUnlockContact = 0.5f;   // below this it has lifted off (lock released)
+inline constexpr float kPlantedContact = 0.5f;  // at or above: planted (smoothing rate-limited)
+inline constexpr float kSwingContact = 0.5f;    // below this, unlocked: swinging (plant predicted)
+// Reach taper, in fractions of leg_length_m past the fully stretched leg: up to the first the
+// overreach is left to the IK (the hip is only estimated, and a stretched leg simply stops a
+// little short), then the weight fades to 0 at the second (0.095 m and 0.19 m by default).
+inline constexpr float kReachSlackFraction = 0.1f;
+inline constexpr float kReachFadeFraction = 0.2f;
+
+// Hermite smoothstep: 0 at or below edge0, 1 at or above edge1 (edge1 > edge0), C1 between.
+float Smoothstep(float edge0, float edge1, float x);
+
+// Contact derived from the animated foot when the request carries no curve (UE5-style plant
+// detection): 1 while the animated sole is at most contact_height_m above its ground and the
+// animated foot moves at most contact_speed_mps; 0 from contact_release_height_m or
+// contact_release_speed_mps on; smoothstep between, the two factors multiplied.
+//   `sole_height_m`: animated sole above the fitted ground under the foot, meters (negative:
+//                    the animation sinks into the ground, full contact).
+//   `speed_mps`:     the animated foot's world speed (the solver measures the ankle over the
+//                    last frame on a stream, and uses the root's vertical speed when there is
+//                    no history); unset uses the height alone.
+float DerivedContactWeight(float sole_height_m, std::optional<float> speed_mps,
+                           const SolverSettings& settings);
+
+// Reach taper: 1 while the leg can reach `target_ankle` (within the slack above), falling
+// smoothly to 0 at kReachFadeFraction * leg_length_m past the reach, so a target the leg cannot
+// reach fades out instead of over-stretching the leg.
+//   hip:           estimated hip joint, world (the solver uses root + up * leg_length_m + pelvis
+//                  offset: the hip of a straight leg standing on the root's ground; the real
+//                  hip's sideways offset changes the distance by millimeters).
+//   target_ankle:  where the engine will put the ankle: the IK goal blended with its weight
+//                  (the pelvis offset is weighted the same way, so the two agree).
+//   reach:         max(leg_length_m - foot_height_m, |hip - animated_ankle|): the animated
+//                  ankle's own distance counts as reachable, so an error in the hip estimate
+//                  never fades a foot where the animation itself puts it.
+float ReachWeight(const glm::vec3& hip, const glm::vec3& target_ankle,
+                  const glm::vec3& animated_ankle, const SolverSettings& settings);
+
+}  // namespace footfall::core

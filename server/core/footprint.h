@@ -1,0 +1,81 @@
+// Footprint probes: where the rays of one foot go, and the ground plane fitted to their hits.
+// Pure geometry on hits already cast (the solver casts every ray of a character in one batch).
+#pragma once
+
+#include <cstdint>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <span>
+
+#include "server/core/ground_query.h"
+
+namespace footfall::core {
+
+inline constexpr uint32_t kMaxProbesPerFoot = 5;
+
+// Hits whose normal is steeper than this from +Y (y component below ~0.17, about 80 degrees) are
+// walls or risers grazed at an edge: they may belong to a support plane but never seed one.
+inline constexpr float kMinSupportNormalY = 0.17f;
+// Hits closer than this to one plane are always the same surface (float noise, tessellation).
+inline constexpr float kMinSameSurfaceTolerance_m = 0.005f;
+
+// The probe pattern of one foot in its ground-projected frame: x along the flattened forward,
+// y along the flat lateral axis (the foot's local +X), meters, relative to the reference point
+// (the joint the algorithm casts under: the ankle, or the toe base for the toes algorithm).
+//   1 probe:  the reference ray (the seed exactly).
+//   3 probes: heel, ball-left, ball-right (a tripod; no reference ray).
+//   5 probes: reference, heel, ball, left, right.
+// When `has_reference_ray`, index 0 is the ray under the reference point.
+struct FootprintLayout {
+  uint32_t count = 1;
+  bool has_reference_ray = true;
+  glm::vec2 offsets_m[kMaxProbesPerFoot] = {};  // (forward, lateral), meters
+};
+
+// `probe_count` in {1, 3, 5} (SolverSettings::Validate). Offsets in meters, >= 0.
+FootprintLayout MakeFootprintLayout(uint32_t probe_count, float heel_offset_m, float ball_offset_m,
+                                    float side_offset_m);
+
+// The plane a rigid sole rests on, fitted to a foot's (or the capsule's) probe hits.
+struct SupportPlane {
+  bool found = false;            // at least one usable hit
+  glm::vec3 point{0.0f};         // on the plane, vertically under/over the reference point
+  glm::vec3 normal{0, 1.0f, 0};  // unit, normal.y > 0 (not tilt-clamped)
+  uint32_t layer = 0;            // of the reference hit when it supports, else the seed hit
+  uint32_t support_count = 0;    // hits on the chosen plane
+  uint32_t hit_count = 0;        // usable hits in all
+  bool other_surfaces = false;   // some usable hit lies off the chosen plane (a step, a riser)
+};
+
+// The support rule, robust to step edges, rough ground and ledges:
+//  1. Misses (hit == false) are ignored: at a ledge the plane comes from the rays that hit.
+//  2. The seed is the highest usable hit (normal not steeper than kMinSupportNormalY).
+//  3. The support set is every hit within `same_surface_tolerance_m` (clamped up to
+//     kMinSameSurfaceTolerance_m) of the seed's tangent plane, measured along the seed normal:
+//     a slope is one surface whatever its angle, a step is two.
+//       heel on the step, toes over the floor        toes on the step, heel over the floor
+//          H  C  B                                          H  C  B
+//          |  |  |                                          |  |  |
+//       ======+  |  |   <- support: the upper surface        |  +=====
+//             |  |  |                                       |  |
+//       ------+--x--x--  (C and B rejected, lower)      ----x--+------
+//     A rigid sole cannot pass through the higher surface, so it rests on it, flat, on the step
+//     edge: it neither sinks into the step nor tilts across the riser. Bumps and gravel lower
+//     than the tolerance stay in one set and are averaged.
+//  4. The plane: least squares (heights against x, z) through the support set when it has three
+//     or more points not on one line; through two points: the line between them, with the normal
+//     the mean of their normals made perpendicular to it; one point: its own hit normal.
+//  5. `point` is the plane's point on the vertical line through `reference` (y ignored).
+// `reference_index` is the index of the reference ray in `hits`, or -1 when there is none.
+SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& reference,
+                             float same_surface_tolerance_m, int reference_index);
+
+// Least-squares plane (heights against x, z) through every usable hit, ignoring the support
+// rule: the mean incline under a footprint (on stairs, the flight's incline). False when fewer
+// than three usable hits or they lie on one line.
+bool FitLeastSquaresPlane(std::span<const GroundHit> hits, glm::vec3* point, glm::vec3* normal);
+
+// Height (world Y) of the plane through `point` with unit `normal` (normal.y > 0) at `at`'s x, z.
+float PlaneHeightAt(const glm::vec3& point, const glm::vec3& normal, const glm::vec3& at);
+
+}  // namespace footfall::core
