@@ -14,3 +14,9 @@ footfall_add_test(footfall_core_tests
     weights_test.cc
   LIBS footfall::core
   LABELS core)
+
+# footfall-solver-figure: the README's picture of ankle vs toes (docs/ankle_vs_toes.svg).
+add_executable(footfall-solver-figure solver_figure_main.cc)
+footfall_warnings(footfall-solver-figure)
+target_include_directories(footfall-solver-figure PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(footfall-solver-figure PRIVATE footfall::core CLI11::CLI11)
