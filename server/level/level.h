@@ -4,12 +4,11 @@
 #pragma once
 
 #include <cstdint>
+#include <glm/vec3.hpp>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 #include "server/core/ground_query.h"
 #include "server/core/status.h"
@@ -23,21 +22,33 @@ struct LevelInfo {
   uint64_t version = 0;
   uint64_t triangle_count = 0;
   uint64_t vertex_count = 0;
-  glm::vec3 bounds_min{0.0f};  // world, meters
+  // Axis-aligned bounds of the vertices the triangles use; world space, meters.
+  glm::vec3 bounds_min{0.0f};
   glm::vec3 bounds_max{0.0f};
-  uint64_t memory_bytes = 0;   // Embree buffers + BVH + our side tables, bytes
-  double build_ms = 0.0;       // parse (given to Build) + scene build, milliseconds
-  std::vector<uint64_t> layer_triangle_counts;  // 32 entries
+  // Measured, not estimated: the bytes Embree allocated for this scene (vertex and index buffers,
+  // BVH; EmbreeDevice::MeasureBuild) plus our side tables (primitive -> triangle index).
+  uint64_t memory_bytes = 0;
+  double build_ms = 0.0;  // parse (given to Build) + validation and scene build, milliseconds
+  // Triangles per layer, 32 entries (index = layer). Degenerate triangles count on their layer
+  // although they are kept out of the scene (no ray can hit them).
+  std::vector<uint64_t> layer_triangle_counts;
 };
 
 class Level final : public core::GroundQuery {
  public:
-  // Builds the scene. Refuses (INVALID_ARGUMENT, naming `source_name`) an empty mesh, an index
-  // out of range, a non-finite vertex. `layers` has one entry per triangle (0..31).
-  static core::StatusOr<std::shared_ptr<const Level>> Build(
-      const EmbreeDevice& device, const MeshData& mesh, const std::vector<uint8_t>& layers,
-      std::string level_id, uint64_t version, const std::string& source_name,
-      double parse_ms = 0.0);
+  // Builds the scene: one Embree triangle geometry per non-empty layer, geometry mask 1 << layer.
+  // `layers` has one entry per triangle (0..31). Refuses with INVALID_ARGUMENT, the message
+  // starting with `source_name`: an empty mesh, coordinate or index arrays not a multiple of 3,
+  // an index out of range ("<source>: triangle 12 index 912 is beyond 880 vertices"), a
+  // non-finite vertex, a layer count that differs from the triangle count, a layer above 31.
+  // Degenerate (zero-area) triangles are accepted and kept out of the scene. INTERNAL when Embree
+  // fails (out of memory). Never leaves anything half-built behind.
+  static core::StatusOr<std::shared_ptr<const Level>> Build(const EmbreeDevice& device,
+                                                            const MeshData& mesh,
+                                                            const std::vector<uint8_t>& layers,
+                                                            std::string level_id, uint64_t version,
+                                                            const std::string& source_name,
+                                                            double parse_ms = 0.0);
 
   ~Level() override;
   Level(const Level&) = delete;
@@ -45,13 +56,17 @@ class Level final : public core::GroundQuery {
 
   const LevelInfo& info() const { return info_; }
 
-  // core::GroundQuery. Packets of 8 where the batch allows; hits face the ray.
+  // core::GroundQuery. Directions are normalized here (distances are meters whatever the input
+  // length); a zero or non-finite direction, a non-finite origin or max_distance_m <= 0 is a
+  // miss. Traced as packets of 8 on the stack (no heap allocation, any batch size). Hits face the
+  // ray; a ray starting inside a closed mesh hits the inner face. Thread-safe: the scene is
+  // committed once and never modified.
   void CastRays(std::span<const core::GroundRay> rays,
                 std::span<core::GroundHit> hits) const override;
 
  private:
-  Level() = default;
-  struct Impl;
+  Level();
+  struct Impl;  // the Embree scene and the (geomID, primID) -> triangle tables
   std::unique_ptr<Impl> impl_;
   LevelInfo info_;
 };

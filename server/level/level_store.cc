@@ -1,1 +1,98 @@
-// placeholder: being written
+#include "server/level/level_store.h"
+
+#include <algorithm>
+#include <utility>
+
+namespace footfall::level {
+
+namespace {
+
+constexpr uint32_t kMaxLayer = 31;
+
+core::Status CheckLayers(const MeshData& mesh, const std::vector<LayerRule>& rules,
+                         const std::string& source_name) {
+  for (size_t i = 0; i < rules.size(); ++i) {
+    if (rules[i].layer > kMaxLayer) {
+      return core::InvalidArgument(source_name + ": layer rule " + std::to_string(i) + " ('" +
+                                   rules[i].pattern + "') layer " + std::to_string(rules[i].layer) +
+                                   " is beyond 31");
+    }
+  }
+  for (size_t i = 0; i < mesh.groups.size(); ++i) {
+    const int32_t layer = mesh.groups[i].explicit_layer;
+    if (layer > static_cast<int32_t>(kMaxLayer)) {
+      return core::InvalidArgument(source_name + ": group " + std::to_string(i) + " layer " +
+                                   std::to_string(layer) + " is beyond 31");
+    }
+  }
+  return core::Status::Ok();
+}
+
+}  // namespace
+
+LevelStore::LevelStore(const EmbreeDevice& device, size_t max_levels)
+    : device_(device), max_levels_(max_levels) {}
+
+std::shared_ptr<const Level> LevelStore::Get(std::string_view level_id) const {
+  std::shared_lock lock(map_mutex_);
+  auto it = levels_.find(level_id);
+  return it != levels_.end() ? it->second : nullptr;
+}
+
+core::StatusOr<LevelInfo> LevelStore::Commit(const std::string& level_id, const MeshData& mesh,
+                                             const std::vector<LayerRule>& rules,
+                                             const std::string& source_name, double parse_ms) {
+  if (level_id.empty()) return core::InvalidArgument(source_name + ": empty level id");
+  if (core::Status status = CheckLayers(mesh, rules, source_name); !status.ok()) return status;
+
+  std::lock_guard commit_lock(commit_mutex_);
+  // Only commits add levels and they hold commit_mutex_, so the count cannot grow before the swap.
+  const auto at_limit = [&] {
+    std::shared_lock lock(map_mutex_);
+    return !levels_.contains(level_id) && levels_.size() >= max_levels_;
+  };
+  if (at_limit()) {
+    return core::ResourceExhausted(source_name + ": " + std::to_string(max_levels_) +
+                                   " levels are loaded, the limit; unload one first");
+  }
+  const uint64_t version = last_version_[level_id] + 1;
+  core::StatusOr<std::shared_ptr<const Level>> built = Level::Build(
+      device_, mesh, AssignLayers(mesh, rules), level_id, version, source_name, parse_ms);
+  if (!built.ok()) return built.status();
+
+  std::shared_ptr<const Level> level = std::move(built).value();
+  LevelInfo info = level->info();
+  {
+    std::unique_lock lock(map_mutex_);
+    levels_[level_id].swap(level);  // `level` now holds the previous version, if any
+  }
+  last_version_[level_id] = version;
+  level.reset();  // outside the map lock: freeing a large scene takes a while
+  return info;
+}
+
+bool LevelStore::Unload(std::string_view level_id) {
+  std::shared_ptr<const Level> unloaded;
+  {
+    std::unique_lock lock(map_mutex_);
+    auto it = levels_.find(level_id);
+    if (it == levels_.end()) return false;
+    unloaded = std::move(it->second);
+    levels_.erase(it);
+  }
+  return true;  // `unloaded` is released here, outside the lock
+}
+
+std::vector<LevelInfo> LevelStore::List() const {
+  std::vector<LevelInfo> infos;
+  {
+    std::shared_lock lock(map_mutex_);
+    infos.reserve(levels_.size());
+    for (const auto& [id, level] : levels_) infos.push_back(level->info());
+  }
+  std::sort(infos.begin(), infos.end(),
+            [](const LevelInfo& a, const LevelInfo& b) { return a.level_id < b.level_id; });
+  return infos;
+}
+
+}  // namespace footfall::level

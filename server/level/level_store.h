@@ -3,6 +3,7 @@
 // holding the old pointer finish on the old version. Thread-safe.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <shared_mutex>
@@ -26,8 +27,12 @@ class LevelStore {
   // nullptr when unknown. O(1), never blocks on a build.
   std::shared_ptr<const Level> Get(std::string_view level_id) const;
 
-  // Builds `mesh` with `rules` and makes it the level `level_id` (version = previous + 1, or 1).
-  // On error nothing changes: the previous version, if any, stays served. Builds are serialized.
+  // Builds `mesh` with `rules` and makes it the level `level_id` (version = previous + 1, or 1;
+  // versions keep counting across an Unload). On error nothing changes: the previous version,
+  // if any, stays served. Builds are serialized; Get, List and Unload never wait for one.
+  // Errors: INVALID_ARGUMENT for an empty id, a rule or explicit group layer above 31, or a mesh
+  // Level::Build refuses (the message names `source_name`); RESOURCE_EXHAUSTED when `level_id` is
+  // new and max_levels are already loaded; INTERNAL when Embree fails.
   core::StatusOr<LevelInfo> Commit(const std::string& level_id, const MeshData& mesh,
                                    const std::vector<LayerRule>& rules,
                                    const std::string& source_name, double parse_ms = 0.0);
@@ -35,14 +40,22 @@ class LevelStore {
   // false when unknown. Frames still holding the level finish on it; memory is freed after.
   bool Unload(std::string_view level_id);
 
+  // Every loaded level, sorted by id.
   std::vector<LevelInfo> List() const;
 
  private:
+  // Lets `levels_` be searched with a string_view without building a std::string.
+  struct StringHash {
+    using is_transparent = void;
+    size_t operator()(std::string_view s) const { return std::hash<std::string_view>{}(s); }
+  };
+
   const EmbreeDevice& device_;
   size_t max_levels_;
-  std::mutex commit_mutex_;  // serializes builds and version assignment
-  mutable std::shared_mutex map_mutex_;
-  std::unordered_map<std::string, std::shared_ptr<const Level>> levels_;
+  std::mutex commit_mutex_;  // serializes builds and version assignment; guards last_version_
+  mutable std::shared_mutex map_mutex_;  // guards levels_; held only to look up or swap
+  std::unordered_map<std::string, std::shared_ptr<const Level>, StringHash, std::equal_to<>>
+      levels_;
   std::unordered_map<std::string, uint64_t> last_version_;  // survives Unload
 };
 

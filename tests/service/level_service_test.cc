@@ -245,10 +245,10 @@ grpc::Status Upload(pb::LevelService::Stub* stub, const std::string& id,
 }
 
 TEST_F(LevelServiceTest, UploadsAFiftyMegabyteMeshInChunks) {
-  // 40 chunks of 200 x 200 cells: 3.2M triangles, about 54 MB on the wire.
+  // 48 chunks of 200 x 200 cells: 3.84M triangles, about 53 MB on the wire.
   std::vector<pb::UploadLevelChunk> chunks;
   size_t bytes = 0;
-  for (int c = 0; c < 40; ++c) {
+  for (int c = 0; c < 48; ++c) {
     chunks.push_back(GridChunk(200, (c % 8) * 20.0f, (c / 8) * 20.0f, 20.0f, 0.0f));
     bytes += chunks.back().ByteSizeLong();
   }
@@ -256,7 +256,7 @@ TEST_F(LevelServiceTest, UploadsAFiftyMegabyteMeshInChunks) {
   pb::LevelInfo info;
   grpc::Status status = Upload(levels_.get(), "big", chunks, &info);
   ASSERT_TRUE(status.ok()) << status.error_message();
-  EXPECT_EQ(info.triangle_count(), 40u * 200 * 200 * 2);
+  EXPECT_EQ(info.triangle_count(), 48u * 200 * 200 * 2);
   pb::RayHit hit;
   ASSERT_TRUE(RaycastDown("big", 155.5f, 3.0f, 95.5f, &hit).ok());
   EXPECT_TRUE(hit.hit());

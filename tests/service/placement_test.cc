@@ -201,7 +201,7 @@ INSTANTIATE_TEST_SUITE_P(
                          [](pb::CharacterPose* c) {
                            c->mutable_feet(0)->mutable_toe_position()->set_z(1e9f);
                          },
-                         "characters[1].feet[0].toe_position.z is 1e+09"},
+                         "characters[1].feet[0].toe_position.z is 1000000000 (beyond the limit"},
         BadCharacterCase{"ContactWeightOutOfRange",
                          [](pb::CharacterPose* c) { c->mutable_feet(0)->set_contact_weight(1.5f); },
                          "characters[1].feet[0].contact_weight is 1.5"},
