@@ -65,6 +65,7 @@ glm::vec3 TwoPointNormal(const GroundHit& p, const GroundHit& q) {
 FootprintLayout MakeFootprintLayout(uint32_t probe_count, float heel_offset_m, float ball_offset_m,
                                     float side_offset_m) {
   FootprintLayout layout;
+  const float mid_foot = 0.5f * (ball_offset_m - heel_offset_m);
   switch (probe_count) {
     case 3:
       layout.count = 3;
@@ -78,8 +79,8 @@ FootprintLayout MakeFootprintLayout(uint32_t probe_count, float heel_offset_m, f
       layout.offsets_m[0] = {0.0f, 0.0f};
       layout.offsets_m[1] = {-heel_offset_m, 0.0f};
       layout.offsets_m[2] = {ball_offset_m, 0.0f};
-      layout.offsets_m[3] = {0.0f, side_offset_m};
-      layout.offsets_m[4] = {0.0f, -side_offset_m};
+      layout.offsets_m[3] = {mid_foot, side_offset_m};
+      layout.offsets_m[4] = {mid_foot, -side_offset_m};
       break;
     default:  // 1 (validated)
       layout.count = 1;

@@ -20,19 +20,30 @@ inline constexpr float kMinSupportNormalY = 0.17f;
 inline constexpr float kMinSameSurfaceTolerance_m = 0.005f;
 
 // The probe pattern of one foot in its ground-projected frame: x along the flattened forward,
-// y along the flat lateral axis (the foot's local +X), meters, relative to the reference point
-// (the joint the algorithm casts under: the ankle, or the toe base for the toes algorithm).
+// y along the flat lateral axis (the foot's local +X), meters, relative to the ankle whatever the
+// algorithm, so that the footprint lies under the sole (the toe base is ~0.12 m ahead of a
+// human ankle, the toe tip ~0.18 m: a pattern laid out around the toe base would reach past the
+// toes, onto the next tread of a flight of stairs).
+//
+//                   S+                           H heel   (-heel_offset_m, 0)
+//     H ---- A -----+----- R -- B   -> forward   B ball   (+ball_offset_m, 0)
+//                   S-                           S sides  (mid-foot, +-side_offset_m)
+//     A ankle, R the reference joint (A itself for the ankle algorithm, the toe base for toes)
+//
 //   1 probe:  the reference ray (the seed exactly).
 //   3 probes: heel, ball-left, ball-right (a tripod; no reference ray).
-//   5 probes: reference, heel, ball, left, right.
-// When `has_reference_ray`, index 0 is the ray under the reference point.
+//   5 probes: reference, heel, ball, left, right; the sides at mid-foot, halfway between the heel
+//             and ball rays.
+// When `has_reference_ray`, index 0 is the ray under the reference joint itself, wherever the
+// animation puts it (offsets_m[0] is (0, 0) and not used); every other offset is from the ankle.
 struct FootprintLayout {
   uint32_t count = 1;
   bool has_reference_ray = true;
-  glm::vec2 offsets_m[kMaxProbesPerFoot] = {};  // (forward, lateral), meters
+  glm::vec2 offsets_m[kMaxProbesPerFoot] = {};  // (forward, lateral) from the ankle, meters
 };
 
-// `probe_count` in {1, 3, 5} (SolverSettings::Validate). Offsets in meters, >= 0.
+// `probe_count` in {1, 3, 5} (SolverSettings::Validate). Offsets in meters, >= 0: the heel ray
+// behind the ankle, the ball ray ahead of it, the side rays to each side.
 FootprintLayout MakeFootprintLayout(uint32_t probe_count, float heel_offset_m, float ball_offset_m,
                                     float side_offset_m);
 

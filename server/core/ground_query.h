@@ -3,9 +3,8 @@
 #pragma once
 
 #include <cstdint>
-#include <span>
-
 #include <glm/vec3.hpp>
+#include <span>
 
 namespace footfall::core {
 
@@ -22,16 +21,23 @@ struct GroundRay {
 // The nearest hit of a ray, or a miss (`hit == false`, other fields unspecified).
 struct GroundHit {
   bool hit = false;
-  float distance_m = 0.0f;           // meters from the origin along the unit direction
-  glm::vec3 point{0.0f};             // world space, meters
-  glm::vec3 normal{0.0f, 1.0f, 0};   // world space, unit, facing the ray (dot(normal, dir) <= 0)
-  uint32_t layer = 0;                // 0..31
-  uint32_t triangle_index = 0;       // in the level's load order
+  float distance_m = 0.0f;          // meters from the origin along the unit direction
+  glm::vec3 point{0.0f};            // world space, meters
+  glm::vec3 normal{0.0f, 1.0f, 0};  // world space, unit, facing the ray (dot(normal, dir) <= 0)
+  uint32_t layer = 0;               // 0..31
+  uint32_t triangle_index = 0;      // in the level's load order
+  // The ray hit the side the triangle's geometric normal (its winding) faces: dot(geometric
+  // normal, direction) < 0. With consistent outward winding a back-face hit (false) means the
+  // ray is inside a solid, leaving it. Inverted or mixed winding makes it meaningless, so the
+  // solver never refuses ground for a back face; it uses the flag only to see through a slab it
+  // has already rejected as a ceiling. Implementations that cannot tell leave it true.
+  bool front_face = true;
 };
 
 // Thread-safety: implementations must allow concurrent CastRays calls from any thread (a
 // committed Level is immutable). A ray that starts inside a closed mesh reports the first
-// surface it crosses (back faces are hit too). Rays of zero length or with a zero direction miss.
+// surface it crosses (back faces are hit too, with front_face false). Rays of zero length or with
+// a zero direction miss.
 class GroundQuery {
  public:
   virtual ~GroundQuery() = default;

@@ -30,11 +30,14 @@ struct SolverSettings {
   // heel + ball + two sides. Also sets the capsule footprint: 1 ray at the root for 1, the root
   // and four rays at capsule_radius_m for 3 and 5.
   uint32_t probe_count = 5;
-  // Footprint in the foot's flattened frame, relative to the reference joint (the ankle, or the
-  // toe base for the toes algorithm), meters [0, 0.5].
-  float probe_heel_offset_m = 0.07f;   // heel ray behind the reference point
-  float probe_ball_offset_m = 0.08f;   // ball ray ahead of it
-  float probe_side_offset_m = 0.045f;  // side rays to each side
+  // Footprint in the foot's flattened frame, relative to the ankle whatever the algorithm, so
+  // that every ray lies under the sole; meters [0, 0.5]. The reference ray stays under the
+  // reference joint (the ankle, or the toe base for the toes algorithm). Defaults for a 1.8 m
+  // human, whose heel ends ~6 cm behind the ankle, toe base ~12 cm and toe tip ~18 cm ahead.
+  float probe_heel_offset_m = 0.05f;   // heel ray this far behind the ankle
+  float probe_ball_offset_m = 0.13f;   // ball ray this far ahead of the ankle (about the toe base)
+  float probe_side_offset_m = 0.045f;  // side rays this far to each side, at mid-foot (halfway
+                                       // between the heel and ball rays)
   float max_foot_angle_deg = 45.0f;    // [0, 89] largest foot tilt from +Y
   // [0, 1000] Hz, natural frequency of the critically damped smoothing of foot targets, weights
   // and pelvis on a stream (omega = 2 pi f; 20 Hz settles a step in ~46 ms); 0 = off.

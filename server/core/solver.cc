@@ -23,7 +23,8 @@ constexpr float kRadPerDeg = kPi / 180.0f;
 constexpr glm::vec3 kDown{0.0f, -1.0f, 0.0f};
 constexpr float kNoCeiling = std::numeric_limits<float>::infinity();
 
-// Ceiling rule: re-casts through a slab (top face, then the inner bottom face) and one spare.
+// Ceiling rule: re-casts through a slab (under its top face, then under its far side) and two
+// spare (a second slab, overlapping solids).
 constexpr int kMaxCeilingPasses = 4;
 // A re-cast starts this far under the rejected hit so that it does not hit the same face again.
 constexpr float kRecastGap_m = 1e-3f;
@@ -76,6 +77,7 @@ struct HitTag {};
 struct CeilingTag {};
 struct IndexTag {};
 struct FootTag {};
+struct TrackTag {};
 
 // Everything the solver works out for one foot between the phases of a frame.
 struct FootWork {
@@ -115,34 +117,88 @@ GroundRay DownRay(const glm::vec3& at, float top_y, float length_m, uint32_t mas
   return ray;
 }
 
+// The ceiling rule's memory of one ray across its re-casts.
+struct CeilingTrack {
+  // Solids the ray is inside: entered through a rejected front face, not yet left through a back
+  // face. Only consistent outward winding makes it a true count; see the fallback.
+  uint32_t solids = 0;
+  // The first back face skipped as a slab's far side: what a rule by height alone accepts. It is
+  // taken when nothing is found below it (inverted or mixed winding: an open ceiling over a
+  // floor wound upside down), so no ray loses ground to face orientation.
+  bool has_fallback = false;
+  GroundHit fallback;
+};
+
 // Casts `rays`, then applies the ceiling rule: a hit above its ray's `max_y` is not ground; the
 // ray is re-cast from just under it (the rays are advanced in place) until it finds ground low
-// enough, leaves its range, or kMaxCeilingPasses re-casts are spent. `gather_*` hold at least
-// rays.size() entries. A re-cast hit's distance_m counts from the re-cast origin.
+// enough, leaves its range, or kMaxCeilingPasses re-casts are spent. A re-cast that starts inside
+// the rejected slab (its top was a front face) sees the slab's far side first, a back face: it is
+// skipped too, and the ray goes on down to what lies under the slab. Only re-casts look at faces:
+// a ray's first hit is ground or ceiling by height alone, whatever its face. `gather_*` hold at
+// least rays.size() entries. A re-cast hit's distance_m counts from the re-cast origin.
+//
+//   o        ray origin, above the shelf
+//   |
+//   X#####   top: a front face above max_y, a ceiling; the re-cast starts inside the slab
+//   ##X###   underside, met from inside: a back face below max_y, the slab's far side, skipped
+//   |
+//   a        foot
+//   X=====   floor: ground
 void CastWithCeilingRule(const GroundQuery& ground, std::span<GroundRay> rays,
                          std::span<GroundHit> hits, std::span<const float> max_y,
                          std::span<GroundRay> gather_rays, std::span<GroundHit> gather_hits,
                          std::span<uint32_t> gather_index) {
   ground.CastRays(rays, hits);
-  for (int pass = 0;; ++pass) {
-    size_t count = 0;
-    for (size_t i = 0; i < rays.size(); ++i) {
+  // Only rays whose first hit is a ceiling are tracked: gather_index[0, active).
+  Scratch<CeilingTrack, kStackRays, TrackTag> track(rays.size());
+  size_t active = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (!hits[i].hit || hits[i].point.y <= max_y[i]) continue;  // ground, or a miss
+    track[i] = CeilingTrack{};
+    gather_index[active++] = static_cast<uint32_t>(i);
+  }
+  for (int pass = 0; active > 0; ++pass) {
+    size_t count = 0;  // re-cast rays, compacted into gather_index[0, count) (count <= j)
+    for (size_t j = 0; j < active; ++j) {
+      const uint32_t i = gather_index[j];
       GroundHit& hit = hits[i];
-      if (!hit.hit || hit.point.y <= max_y[i]) continue;
-      hit.hit = false;  // a ceiling, not ground
-      if (pass == kMaxCeilingPasses) continue;
+      CeilingTrack& track_i = track[i];
+      if (!hit.hit) {
+        if (track_i.has_fallback) hit = track_i.fallback;
+        continue;
+      }
+      if (hit.point.y > max_y[i]) {  // a ceiling: a face of a slab above the foot
+        if (hit.front_face) {
+          ++track_i.solids;
+        } else if (track_i.solids > 0) {
+          --track_i.solids;
+        }
+      } else if (!hit.front_face && track_i.solids > 0) {  // the far side of a rejected slab
+        --track_i.solids;
+        if (!track_i.has_fallback) {
+          track_i.has_fallback = true;
+          track_i.fallback = hit;
+        }
+      } else {
+        continue;  // ground
+      }
+      hit.hit = false;
       const float used = hit.distance_m + kRecastGap_m;
       const float remaining = rays[i].max_distance_m - used;
-      if (!(remaining > 0.0f)) continue;
+      if (pass == kMaxCeilingPasses || !(remaining > 0.0f)) {
+        if (track_i.has_fallback) hit = track_i.fallback;
+        continue;
+      }
       rays[i].origin += rays[i].direction * used;
       rays[i].max_distance_m = remaining;
       gather_rays[count] = rays[i];
-      gather_index[count] = static_cast<uint32_t>(i);
+      gather_index[count] = i;
       ++count;
     }
     if (count == 0) return;
     ground.CastRays(gather_rays.first(count), gather_hits.first(count));
     for (size_t j = 0; j < count; ++j) hits[gather_index[j]] = gather_hits[j];
+    active = count;
   }
 }
 
@@ -281,8 +337,12 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     w.flat_forward = FlatForward(foot.ankle_rotation, root_forward);
     w.flat_lateral = glm::cross(kUp, w.flat_forward);
     for (size_t k = 0; k < probes; ++k) {
+      // The reference ray under the reference joint; the footprint around the ankle.
       const glm::vec2 offset = layout.offsets_m[k];
-      const glm::vec3 at = w.reference + w.flat_forward * offset.x + w.flat_lateral * offset.y;
+      const glm::vec3 at =
+          k == 0 && layout.has_reference_ray
+              ? w.reference
+              : foot.ankle_position + w.flat_forward * offset.x + w.flat_lateral * offset.y;
       rays[i * probes + k] = DownRay(at, w.reference.y + settings.ray_start_above_m,
                                      foot_ray_length, settings.ik_layer_mask);
       max_y[i * probes + k] = w.animated_sole_y + settings.step_max_height_m;

@@ -74,7 +74,8 @@ inline constexpr float kFlatMaxSlopeDeg = 5.0f;
 //   Footprint: one ray at the root (probe_count 1) or the root and four rays at
 //   capsule_radius_m ahead, behind and to the sides (probe_count 3 or 5), from
 //   max(ray_start_above_m, step_max_height_m + 0.05) above the root down to ray_length_below_m
-//   below it. Hits higher than step_max_height_m above the root are ceilings (see SolveCharacter).
+//   below it. Hits higher than step_max_height_m above the root are ceilings, passed through as
+//   foot rays pass through them (see SolveCharacter).
 //   surface: kNone without ground; kStairs when the footprint shows risers (hits on two surfaces
 //   a step apart) on the body layers or on the foot layers (fake stairs: steps for the feet, a
 //   ramp for the body), or a climbable step lies ahead; else kSlope from kFlatMaxSlopeDeg, else
@@ -111,12 +112,17 @@ struct CharacterOutput {
 // for characters with more than 64 rays, whose ray buffers are per-thread and only grow.
 //
 // Per foot (the reference joint is the ankle, or the toe base for the toes algorithm):
-//   * Rays go from ray_start_above_m above the reference joint to ray_length_below_m below it.
+//   * Rays go from ray_start_above_m above the reference joint to ray_length_below_m below it:
+//     the reference ray under the reference joint, the rest of the footprint (heel, ball, sides)
+//     laid out around the ankle (footprint.h), under the sole whatever the algorithm.
 //   * Ceiling rule: a hit higher than step_max_height_m above the animated sole is not ground
 //     (no step is that high): the slab of a ceiling or an overhang whose top the ray started
 //     above. The ray is re-cast from just under that hit (up to four times, through the slab),
 //     so a foot under a table still finds the floor; a foot is never raised onto a surface above
-//     it.
+//     it. When the rejected hit was a front face, the re-cast starts inside the slab: a back face
+//     under it is the slab's far side (a shelf's underside seen from within), not ground, and
+//     the ray goes on down. Should nothing lie below (inverted or mixed winding), that back face
+//     is taken after all. A ray's first hit is judged by height alone, never by its face.
 //   * Grounded: the reference ray hit ground (1 and 5 probes), or two of the three rays hit
 //     (3 probes). Not grounded: weight 0 and the animated pose (a hole or a ledge never pulls a
 //     foot into the void).

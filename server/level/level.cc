@@ -19,12 +19,15 @@ namespace {
 constexpr uint32_t kLayerCount = 32;
 
 // Measured on a 1M triangle grid (2 shared cores): compact leaves keep triangle indices and read
-// the vertex buffer Embree keeps anyway, 55 instead of 79 bytes per triangle. Robust: without
-// it 45 of 3375 rays aimed exactly at shared vertices and edges slipped through the grid
-// (level_raycast_test), with it none; it costs no memory or build time and ~12% per ray (152
-// instead of 135 ns in packets of 8, warm cache). Medium quality: high gave the same memory
-// and no clear speedup here, and every build delays a hot replace.
-constexpr int kSceneFlags = int{RTC_SCENE_FLAG_COMPACT} | int{RTC_SCENE_FLAG_ROBUST};
+// the vertex buffer Embree keeps anyway, 55 instead of 79 bytes per triangle, but every hit test
+// then gathers its vertices: footfall-bench measured compact | robust packets at ~0.65x the
+// rays/s of a default scene, robust alone at ~0.78x (thread CPU time, nav_test.obj). Rays are
+// paid every frame and 79 B/triangle is within the 120 B/triangle budget (docs/PERFORMANCE.md),
+// so the scene is not compact. Robust: without it 45 of 3375 rays aimed exactly at shared
+// vertices and edges slipped through the grid (level_raycast_test), with it none; it costs no
+// memory or build time. Medium quality: high gave the same memory and no clear speedup here,
+// and every build delays a hot replace.
+constexpr int kSceneFlags = int{RTC_SCENE_FLAG_ROBUST};
 constexpr RTCBuildQuality kBuildQuality = RTC_BUILD_QUALITY_MEDIUM;
 
 // Rays per packet, and the largest batch remainder traced ray by ray instead of as a partly
@@ -134,6 +137,7 @@ struct Level::Impl {
     hit.hit = true;
     hit.distance_m = t;
     hit.point = origin + unit_direction * t;
+    hit.front_face = glm::dot(ng, unit_direction) < 0.0f;  // before the normal faces the ray
     const float length = glm::length(ng);
     glm::vec3 normal = length > 0.0f && std::isfinite(length) ? ng / length : -unit_direction;
     if (glm::dot(normal, unit_direction) > 0.0f) normal = -normal;  // face the ray

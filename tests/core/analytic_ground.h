@@ -2,7 +2,9 @@
 // boxes (steps, stairs, ceiling slabs) and spheres (bumps), each on a layer. Exact intersections
 // for any ray, no Embree. Follows the GroundQuery contract: the nearest hit within
 // max_distance_m on the ray's layers; normals unit and facing the ray; a ray starting inside a
-// box or sphere hits the inner face it leaves through (back faces are hit too).
+// box or sphere hits the inner face it leaves through (back faces are hit too). Faces: a plane's
+// front is the side its normal points to (a plane added with a downward normal is a floor wound
+// upside down); boxes and spheres are wound outward (front from outside, back from inside).
 #pragma once
 
 #include <algorithm>
@@ -63,10 +65,11 @@ class AnalyticGround final : public core::GroundQuery {
     core::GroundHit best;
     float best_t = ray.max_distance_m;
     const glm::vec3 d = glm::normalize(ray.direction);
-    auto consider = [&](float t, const glm::vec3& normal, uint32_t layer) {
+    auto consider = [&](float t, const glm::vec3& normal, bool front_face, uint32_t layer) {
       if (!(t >= 0.0f) || t > best_t) return;
       best_t = t;
       best.hit = true;
+      best.front_face = front_face;
       best.distance_m = t;
       best.point = ray.origin + d * t;
       best.normal = glm::dot(normal, d) > 0.0f ? -normal : normal;
@@ -81,7 +84,7 @@ class AnalyticGround final : public core::GroundQuery {
       if (!plane.bounds.Contains(p)) continue;
       bool in_hole = false;
       for (const RectXz& hole : plane.holes) in_hole = in_hole || hole.Contains(p);
-      if (!in_hole) consider(t, plane.normal, plane.layer);
+      if (!in_hole) consider(t, plane.normal, denom < 0.0f, plane.layer);
     }
     for (const Box& box : boxes_) {
       if ((ray.layer_mask & (1u << box.layer)) == 0) continue;
@@ -105,7 +108,7 @@ class AnalyticGround final : public core::GroundQuery {
       const int axis = inside ? exit_axis : enter_axis;
       glm::vec3 normal(0.0f);
       normal[axis] = d[axis] > 0.0f ? -1.0f : 1.0f;  // faces the ray either way
-      consider(inside ? t_exit : t_enter, normal, box.layer);
+      consider(inside ? t_exit : t_enter, normal, /*front_face=*/!inside, box.layer);
     }
     for (const Sphere& sphere : spheres_) {
       if ((ray.layer_mask & (1u << sphere.layer)) == 0) continue;
@@ -115,9 +118,10 @@ class AnalyticGround final : public core::GroundQuery {
       const float disc = b * b - c;
       if (disc < 0.0f) continue;
       const float root = std::sqrt(disc);
-      const float t = (-b - root) >= 0.0f ? -b - root : -b + root;
+      const bool outside = (-b - root) >= 0.0f;
+      const float t = outside ? -b - root : -b + root;
       const glm::vec3 p = ray.origin + d * t;
-      consider(t, (p - sphere.center) / sphere.radius, sphere.layer);
+      consider(t, (p - sphere.center) / sphere.radius, outside, sphere.layer);
     }
     return best;
   }

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "server/core/solver.h"
@@ -39,11 +41,124 @@ TEST(FootprintTest, LayoutsPlaceTheRaysAtHeelBallAndSides) {
   EXPECT_EQ(five.offsets_m[0], glm::vec2(0.0f, 0.0f));
   EXPECT_EQ(five.offsets_m[1], glm::vec2(-0.07f, 0.0f));
   EXPECT_EQ(five.offsets_m[2], glm::vec2(0.08f, 0.0f));
+  // The sides at mid-foot: halfway between the heel and ball rays.
+  EXPECT_FLOAT_EQ(five.offsets_m[3].x, 0.005f);
+  EXPECT_FLOAT_EQ(five.offsets_m[3].y, 0.045f);
+  EXPECT_FLOAT_EQ(five.offsets_m[4].x, 0.005f);
+  EXPECT_FLOAT_EQ(five.offsets_m[4].y, -0.045f);
   const core::FootprintLayout three = core::MakeFootprintLayout(3, 0.07f, 0.08f, 0.045f);
   EXPECT_EQ(three.count, 3u);
   EXPECT_FALSE(three.has_reference_ray);
   EXPECT_EQ(three.offsets_m[1], glm::vec2(0.08f, 0.045f));
   EXPECT_EQ(core::MakeFootprintLayout(1, 0.07f, 0.08f, 0.045f).count, 1u);
+}
+
+// Passes every ray on to `inner` and keeps the rays of the first call (a character's batch).
+class RecordingGround final : public core::GroundQuery {
+ public:
+  explicit RecordingGround(const core::GroundQuery& inner) : inner_(inner) {}
+  void CastRays(std::span<const core::GroundRay> rays,
+                std::span<core::GroundHit> hits) const override {
+    if (first_batch_.empty()) first_batch_.assign(rays.begin(), rays.end());
+    inner_.CastRays(rays, hits);
+  }
+  const std::vector<core::GroundRay>& first_batch() const { return first_batch_; }
+
+ private:
+  const core::GroundQuery& inner_;
+  mutable std::vector<core::GroundRay> first_batch_;
+};
+
+TEST(FootprintTest, TheDefaultFootprintLiesUnderTheSoleWhateverTheAlgorithm) {
+  //   the sole of a 1.8 m human, seen from above, foot facing right:
+  //
+  //      +--------------------------------+
+  //      |  H        A    S        R  B   |   H heel, A ankle, S sides (mid-foot),
+  //      +--------------------------------+   R toe base (the toes algorithm's reference),
+  //     -0.06        0                  0.18  B ball; meters along the flattened forward
+  //
+  //   Every ray of either algorithm starts over the sole: heel to toe tip, +-0.05 m wide. A
+  //   footprint laid out around the toe base would put the ball ray 0.21 m ahead of the ankle,
+  //   past the toes. The toes algorithm's reference ray stays under the toe base.
+  constexpr float kHeelBack = 0.06f, kToeTip = 0.18f, kHalfWidth = 0.05f, kSlack = 1e-5f;
+  AnalyticGround floor;
+  floor.AddFloor(0.0f);
+  for (const Algorithm algorithm : {Algorithm::kAnkle, Algorithm::kToes}) {
+    for (const uint32_t probes : {3u, 5u}) {
+      for (int heading_deg = 0; heading_deg < 360; heading_deg += 45) {
+        for (const float pitch_deg : {0.0f, 20.0f}) {
+          const float heading = static_cast<float>(heading_deg) * kRadPerDeg;
+          SolverSettings settings;
+          settings.algorithm = algorithm;
+          settings.probe_count = probes;
+          const core::FootInput foot =
+              Foot({0.3f, 0.1f, -0.2f}, YawPitchRoll(heading, pitch_deg * kRadPerDeg));
+          const std::vector<core::FootInput> feet = {foot};
+          const RecordingGround ground(floor);
+          Solve(ground, settings, Character(feet));
+          ASSERT_GE(ground.first_batch().size(), probes);
+          const glm::vec3 forward(std::sin(heading), 0.0f, std::cos(heading));
+          const glm::vec3 lateral = glm::cross(core::kUp, forward);
+          for (uint32_t k = 0; k < probes; ++k) {
+            const glm::vec3 d = ground.first_batch()[k].origin - foot.ankle_position;
+            const float along = glm::dot(d, forward);
+            const float across = glm::dot(d, lateral);
+            const std::string where = "algorithm " + std::to_string(static_cast<int>(algorithm)) +
+                                      ", " + std::to_string(probes) + " probes, heading " +
+                                      std::to_string(heading_deg) + ", ray " + std::to_string(k);
+            EXPECT_GE(along, -kHeelBack - kSlack) << where;
+            EXPECT_LE(along, kToeTip + kSlack) << where;
+            EXPECT_LE(std::abs(across), kHalfWidth + kSlack) << where;
+          }
+          if (algorithm == Algorithm::kToes && probes == 5) {
+            const glm::vec3 reference = ground.first_batch()[0].origin;
+            EXPECT_NEAR(reference.x, foot.toe_position->x, 1e-6f);
+            EXPECT_NEAR(reference.z, foot.toe_position->z, 1e-6f);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(FootprintTest, OnStairsAFootWhoseToesStopShortOfTheNextRiserStaysOnItsTread) {
+  //              ankle  toe base       a foot on tread 1, its toe base 0.038 m short of riser 2
+  //                 v      v   |       (the toe tip, 0.18 ahead of the ankle, over the riser
+  //                 H  A  S  R B|      edge, as on real stairs); the ball ray, 0.13 ahead of the
+  //                 |  |  |  | ||      ankle, lands on the same tread.
+  //                 |  |  |  | |+=====   tread 2 y = 0.51
+  //         +=======x==x==x==x=x|        tread 1 y = 0.34
+  //         |                   ^ riser 2 at x = 0.56 (0.168 ahead of the ankle)
+  //   ======+                            tread 0 y = 0.17
+  // A ball ray laid out around the toe base (0.21 ahead of the ankle) would land on tread 2 and
+  // lift the foot a whole riser, its heel in the air.
+  constexpr float kRiser = 0.17f, kTread = 0.28f;
+  AnalyticGround ground;
+  ground.AddFloor(0.0f);
+  for (int k = 0; k < 6; ++k) {
+    ground.AddBox({kTread * static_cast<float>(k), -1.0f, -2.0f},
+                  {5.0f, kRiser * static_cast<float>(k + 1), 2.0f});
+  }
+  const float tread_y = 2.0f * kRiser;
+  const float ankle_x = 2.0f * kTread - 0.168f;
+  const std::vector<core::FootInput> feet = {
+      Foot({ankle_x, tread_y + 0.08f + 0.01f, 0.0f}, YawPitchRoll(90.0f * kRadPerDeg))};
+  for (const Algorithm algorithm : {Algorithm::kAnkle, Algorithm::kToes}) {
+    for (const uint32_t probes : {1u, 3u, 5u}) {
+      SolverSettings settings;
+      settings.algorithm = algorithm;
+      settings.probe_count = probes;
+      const core::FootOutput foot =
+          Solve(ground, settings, Character(feet, {ankle_x, tread_y, 0.1f})).feet[0];
+      ASSERT_TRUE(foot.grounded) << static_cast<int>(algorithm) << " " << probes;
+      EXPECT_NEAR(foot.ground_point.y, tread_y, 1e-4f)
+          << static_cast<int>(algorithm) << " " << probes;
+      EXPECT_NEAR(AnkleSole(foot).y, tread_y, 1e-4f)
+          << static_cast<int>(algorithm) << " " << probes;
+      EXPECT_NEAR(ToeSole(foot).y, tread_y, 1e-4f) << static_cast<int>(algorithm) << " " << probes;
+      EXPECT_LT(AngleDeg(FootUp(foot), core::kUp), 0.01f);
+    }
+  }
 }
 
 TEST(FootprintTest, LeastSquaresRecoversATiltedPlaneThroughFiveHits) {

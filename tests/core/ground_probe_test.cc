@@ -161,8 +161,8 @@ TEST_P(ProbeCountTest, FakeStairsPutTheBodyOnTheRampAndTheFeetOnTheSteps) {
   const float x = 0.7f;  // on step 2 (tread 0.54), the ramp 0.63 above
   const glm::vec3 root(x, RampHeight(x), 0.0f);
   // The animation rides on the capsule: its feet are at the ramp's height. Their toe bases (the
-  // toes algorithm's reference) are at the middle of treads 2 and 3, so each footprint lies on
-  // one tread.
+  // toes algorithm's reference) are at the middle of treads 2 and 3; the heel rays (around the
+  // ankle) reach back over the tread below, which the support rule leaves out (it is lower).
   const float toe = kToeLocal.z;
   const std::vector<core::FootInput> feet = {
       Foot({0.70f - toe, RampHeight(0.70f - toe) + 0.08f, 0.1f}, YawPitchRoll(90.0f * kRadPerDeg)),

@@ -128,6 +128,77 @@ TEST_P(GroundSafetyTest, ACeilingOverAHoleLeavesTheFootUngroundedNeverOnTheCeili
   EXPECT_LT(foot.ik_position.y, 0.1f);
 }
 
+TEST_P(GroundSafetyTest, AFootUnderALowShelfStandsOnTheFloorNotOnTheShelfsUnderside) {
+  //   o          ray origins y = 0.6 (ankle) and 0.55 (toe base): above the shelf
+  //   |
+  //   X######    top y = 0.50, a front face, 0.48 above the animated sole: a ceiling. The
+  //   ###X###    re-cast starts inside the slab and meets its underside y = 0.40 from within,
+  //   |          a back face only 0.38 above the sole: not ground, the ray is still in the slab.
+  //   a          ankle y = 0.1, toe base y = 0.05 (sole 0.02 above the floor)
+  //   X=======   floor y = 0: the ground
+  AnalyticGround ground;
+  ground.AddFloor(0.0f);
+  ground.AddBox({-1.0f, 0.40f, -1.0f}, {1.0f, 0.50f, 1.0f});
+  const std::vector<core::FootInput> feet = {Foot({0.0f, 0.1f, 0.0f}, YawPitchRoll(0.0f))};
+  for (const core::Algorithm algorithm : {core::Algorithm::kAnkle, core::Algorithm::kToes}) {
+    SolverSettings settings = Settings(GetParam());
+    settings.algorithm = algorithm;
+    const core::FootOutput foot =
+        Solve(ground, settings, Character(feet, {0.0f, 0.0f, -0.1f})).feet[0];
+    ASSERT_TRUE(foot.grounded);
+    EXPECT_NEAR(foot.ground_point.y, 0.0f, 1e-5f);
+    EXPECT_NEAR(AnkleSole(foot).y, 0.0f, 1e-4f);
+    EXPECT_LT(foot.ik_position.y, 0.40f);
+    EXPECT_FLOAT_EQ(foot.position_weight, 1.0f);
+  }
+}
+
+TEST_P(GroundSafetyTest, AFloorWoundUpsideDownIsStillGround) {
+  //   o
+  //   a
+  //   X-------   floor y = 0, its normal down: the ray hits its back face first. A first hit is
+  //              never refused for its face.
+  AnalyticGround ground;
+  ground.AddPlane(glm::vec3(0.0f), {0.0f, -1.0f, 0.0f});
+  const std::vector<core::FootInput> feet = {Foot({0.0f, 0.09f, 0.0f}, YawPitchRoll(0.0f))};
+  const core::FootOutput foot =
+      Solve(ground, Settings(GetParam()), Character(feet, {0.0f, 0.0f, -0.1f})).feet[0];
+  ASSERT_TRUE(foot.grounded);
+  EXPECT_NEAR(foot.ground_point.y, 0.0f, 1e-5f);
+}
+
+TEST_P(GroundSafetyTest, AShelfOverAFloorWoundUpsideDownStillFindsTheFloor) {
+  //   X######    the shelf of the test above, wound outward
+  //   ###X###    its underside: the far side of the slab, skipped
+  //   a
+  //   X-------   floor y = 0 wound upside down (a back face), met outside the slab: ground
+  AnalyticGround ground;
+  ground.AddPlane(glm::vec3(0.0f), {0.0f, -1.0f, 0.0f});
+  ground.AddBox({-1.0f, 0.40f, -1.0f}, {1.0f, 0.50f, 1.0f});
+  const std::vector<core::FootInput> feet = {Foot({0.0f, 0.1f, 0.0f}, YawPitchRoll(0.0f))};
+  const core::FootOutput foot =
+      Solve(ground, Settings(GetParam()), Character(feet, {0.0f, 0.0f, -0.1f})).feet[0];
+  ASSERT_TRUE(foot.grounded);
+  EXPECT_NEAR(foot.ground_point.y, 0.0f, 1e-5f);
+}
+
+TEST_P(GroundSafetyTest, AnOpenCeilingOverAFloorWoundUpsideDownKeepsTheFloor) {
+  //   X=======   an open ceiling y = 0.5 (one plane, normal up): a front face, rejected. The rule
+  //   |          takes the ray to be inside a solid and skips the next back face, the floor...
+  //   a
+  //   X-------   floor y = 0 wound upside down, nothing under it: ...which it falls back on when
+  //   |          nothing else lies below, rather than leave the foot ungrounded.
+  AnalyticGround ground;
+  ground.AddPlane(glm::vec3(0.0f), {0.0f, -1.0f, 0.0f});
+  ground.AddFloor(0.5f);
+  const std::vector<core::FootInput> feet = {Foot({0.0f, 0.1f, 0.0f}, YawPitchRoll(0.0f))};
+  const core::FootOutput foot =
+      Solve(ground, Settings(GetParam()), Character(feet, {0.0f, 0.0f, -0.1f})).feet[0];
+  ASSERT_TRUE(foot.grounded);
+  EXPECT_NEAR(foot.ground_point.y, 0.0f, 1e-5f);
+  EXPECT_FLOAT_EQ(foot.position_weight, 1.0f);
+}
+
 INSTANTIATE_TEST_SUITE_P(OneThreeAndFiveProbes, GroundSafetyTest, ::testing::Values(1u, 3u, 5u));
 
 TEST(GroundSafetyTest, TheCapsuleProbeUnderATableFindsTheFloor) {
@@ -142,6 +213,25 @@ TEST(GroundSafetyTest, TheCapsuleProbeUnderATableFindsTheFloor) {
   ASSERT_TRUE(out.ground.grounded);
   EXPECT_NEAR(out.ground.ground_height_m, 0.0f, 1e-5f);
   EXPECT_EQ(out.ground.surface, core::SurfaceClass::kFlat);
+}
+
+TEST(GroundSafetyTest, TheCapsuleProbeUnderALowShelfSeesThroughItsUndersideToTheFloor) {
+  //   o   o   o   capsule rays start 0.5 above the root
+  //   X###X###X   shelf top y = 0.49 (a ceiling: more than step_max_height_m above the root)
+  //   ##X###X###  underside y = 0.40 (within step_max_height_m, but met from inside the slab)
+  //   X===X===X   floor y = 0: the ground under the capsule
+  AnalyticGround ground;
+  ground.AddFloor(0.0f);
+  ground.AddBox({-1.0f, 0.40f, -1.0f}, {1.0f, 0.49f, 1.0f});
+  for (const uint32_t probes : {1u, 3u, 5u}) {
+    SolverSettings settings;
+    settings.probe_count = probes;
+    const std::vector<core::FootInput> feet;
+    const core::CharacterOutput out = Solve(ground, settings, Character(feet));
+    ASSERT_TRUE(out.ground.grounded) << probes;
+    EXPECT_NEAR(out.ground.ground_height_m, 0.0f, 1e-5f) << probes;
+    EXPECT_EQ(out.ground.surface, core::SurfaceClass::kFlat) << probes;
+  }
 }
 
 }  // namespace

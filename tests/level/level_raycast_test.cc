@@ -226,6 +226,44 @@ TEST(LevelRaycastTest, ARayStartingInsideAClosedBoxHitsTheInnerFace) {
   EXPECT_NEAR(down.normal.y, 1.0f, 1e-6f);  // the floor's inside faces up, at the ray
 }
 
+//             O          from outside (above, below, beside): the face it enters through, a
+//             |          front face (its outward normal faces the ray)
+//        +----X----+
+//   O -> X    O -> X     from inside (down, up, sideways): the face it leaves through, a back
+//        |    |    |     face
+//        +----X----+     the closed box [-1, 1]^3, wound outward (counter-clockwise seen from
+//             ^          outside, as OBJ and glTF expect)
+//             O
+TEST(LevelRaycastTest, FrontFaceIsTrueFromOutsideAClosedBoxAndFalseFromInside) {
+  const auto level = BuildOrDie(Box());
+  struct Case {
+    glm::vec3 origin, direction;
+    float y;
+    bool front_face;
+  };
+  for (const Case& c : {Case{{0.2f, 3.0f, -0.1f}, {0, -1, 0}, 1.0f, true},
+                        Case{{0.2f, 0.3f, -0.1f}, {0, -1, 0}, -1.0f, false},
+                        Case{{0.2f, 0.3f, -0.1f}, {0, 1, 0}, 1.0f, false},
+                        Case{{0.2f, -3.0f, -0.1f}, {0, 1, 0}, -1.0f, true},
+                        Case{{-4.0f, 0.3f, -0.1f}, {1, 0, 0}, 0.3f, true},
+                        Case{{0.2f, 0.3f, -0.1f}, {1, 0, 0}, 0.3f, false}}) {
+    // One by one (the single-ray path) and as a packet of 16 equal rays (the packet path).
+    const GroundRay ray = Ray(c.origin, c.direction, 10.0f);
+    const GroundHit hit = Cast(*level, ray);
+    ASSERT_TRUE(hit.hit);
+    EXPECT_NEAR(hit.point.y, c.y, 1e-6f);
+    EXPECT_EQ(hit.front_face, c.front_face) << "from " << c.origin.x << " " << c.origin.y;
+    EXPECT_LE(glm::dot(hit.normal, c.direction), 0.0f);  // the normal faces the ray either way
+    const std::vector<GroundRay> rays(16, ray);
+    std::vector<GroundHit> hits(rays.size());
+    level->CastRays(rays, hits);
+    for (const GroundHit& h : hits) {
+      ASSERT_TRUE(h.hit);
+      EXPECT_EQ(h.front_face, c.front_face);
+    }
+  }
+}
+
 // A triangulated, tilted plane; rays cross it exactly at a shared vertex (where 6 triangles
 // meet), on a shared axis edge and on a shared diagonal edge, from straight above and slanted:
 //
