@@ -1,7 +1,9 @@
 #include "server/service/placement_service.h"
 
+#include <google/protobuf/arena.h>
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <chrono>
 #include <fmt/format.h>
 
@@ -32,19 +34,52 @@ struct CorrectCall {
   Clock::time_point start;
 };
 
+// One received PoseFrame and the arena it is parsed into. Protobuf's Clear (which every parse
+// starts with) deletes each singular submessage of a heap message, so parsing nested frames into
+// a reused heap message freed and allocated every Vec3 and Quat again (~9% of the server's CPU
+// at 100 streams x 10 characters, perf). Parsed into an arena that is reset before each read,
+// the frame costs pointer bumps in a block kept from frame to frame, and memory stays bounded
+// (one frame per slot).
+class FrameSlot {
+ public:
+  FrameSlot() : arena_(Options(initial_block_.data(), initial_block_.size())) {
+    frame_ = google::protobuf::Arena::CreateMessage<pb::PoseFrame>(&arena_);
+  }
+  // An empty frame to read into; the previous one is gone.
+  pb::PoseFrame* Fresh() {
+    arena_.Reset();
+    frame_ = google::protobuf::Arena::CreateMessage<pb::PoseFrame>(&arena_);
+    return frame_;
+  }
+  const pb::PoseFrame& frame() const { return *frame_; }
+
+ private:
+  static google::protobuf::ArenaOptions Options(char* block, size_t size) {
+    google::protobuf::ArenaOptions options;
+    options.initial_block = block;  // kept by Reset: frames up to ~16 KB never allocate
+    options.initial_block_size = size;
+    options.max_block_size = size_t{1} << 20;
+    return options;
+  }
+  std::array<char, 16 << 10> initial_block_;
+  google::protobuf::Arena arena_;
+  pb::PoseFrame* frame_ = nullptr;
+};
+
 }  // namespace
 
 // One StreamCorrections stream. Keeps exactly one read in flight, so a client that sends faster
 // than it reads never blocks: while a frame is being solved or written, newer frames replace the
 // pending one (latest wins) and the dropped ones are counted. Buffers: read_, pending_, work_
-// and write_, reused for the stream's life (memory stays bounded).
+// (FrameSlots: arena-parsed frames) and write_, reused for the stream's life (memory stays
+// bounded).
 class PlacementService::StreamReactor final
     : public grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
  public:
   explicit StreamReactor(PlacementService* service)
       : service_(service), session_(service->defaults_, service->limits_) {
     service_->Register(this);
-    StartRead(&read_);
+    StartRead(read_->Fresh());
   }
 
   void OnReadDone(bool ok) override {
@@ -69,10 +104,10 @@ class PlacementService::StreamReactor final
       case Next::kNothing:
         break;
       case Next::kRead:
-        StartRead(&read_);
+        StartRead(read_->Fresh());  // read_ now holds a dropped frame (or none)
         break;
       case Next::kProcessAndRead:
-        StartRead(&read_);
+        StartRead(read_->Fresh());  // read_ now holds the finished previous frame
         Process();
         break;
       case Next::kFinish:
@@ -130,14 +165,22 @@ class PlacementService::StreamReactor final
   // Solves work_ (busy_ is set; only one Process runs at a time).
   void Process() {
     start_ = Clock::now();
-    write_.Clear();
-    write_.set_frame_id(work_.frame_id());
-    level_ = service_->store_->Get(work_.level_id());
-    core::Status status = level_ ? session_.Prepare(work_)
-                                 : core::NotFound(fmt::format("level '{}' is not loaded",
-                                                              work_.level_id()));
+    // Not write_.Clear(): protobuf deletes every singular submessage on Clear (each Vec3 and Quat
+    // of every character and foot), and EncodeCorrections would allocate them all again; it
+    // overwrites them in place instead. Only the frame-level fields are reset here.
+    write_.clear_error();
+    write_.clear_error_code();
+    write_.set_level_version(0);
+    const pb::PoseFrame& work = work_->frame();
+    write_.set_frame_id(work.frame_id());
+    level_ = service_->store_->Get(work.level_id());
+    core::Status status =
+        level_ ? session_.Prepare(work)
+               : core::NotFound(fmt::format("level '{}' is not loaded", work.level_id()));
     if (!status.ok()) {
       const grpc::Status grpc_status = ToGrpcStatus(status);
+      write_.clear_characters();
+      write_.clear_packed();
       write_.set_error(grpc_status.error_message());
       write_.set_error_code(static_cast<int32_t>(grpc_status.error_code()));
       level_.reset();
@@ -170,9 +213,10 @@ class PlacementService::StreamReactor final
 
   PlacementService* service_;
   Session session_;
-  pb::PoseFrame read_;     // the read in flight
-  pb::PoseFrame pending_;  // newest frame received while busy (has_pending_)
-  pb::PoseFrame work_;     // the frame being solved
+  // Swapped, never copied. read_ is reset just before each read into it.
+  std::unique_ptr<FrameSlot> read_ = std::make_unique<FrameSlot>();     // the read in flight
+  std::unique_ptr<FrameSlot> pending_ = std::make_unique<FrameSlot>();  // newest while busy
+  std::unique_ptr<FrameSlot> work_ = std::make_unique<FrameSlot>();     // the frame being solved
   pb::CorrectionFrame write_;
   std::shared_ptr<const level::Level> level_;  // snapshot for work_, held while solving
   Clock::time_point start_;

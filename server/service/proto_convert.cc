@@ -45,8 +45,50 @@ std::string CheckQuat(const glm::quat& q, float tolerance, const std::string& na
   return {};
 }
 
+// The rules of CheckVec / CheckQuat without building any message (the common, valid case).
+bool VecIsValid(const glm::vec3& v, float bound) {
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(v[i]) || std::fabs(v[i]) > bound) return false;
+  }
+  return true;
+}
+
+bool QuatIsValid(const glm::quat& q, float tolerance) {
+  if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z) || !std::isfinite(q.w)) {
+    return false;
+  }
+  const float length = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  return !(std::fabs(length - 1.0f) > tolerance);
+}
+
+// True when CheckCharacter would find nothing. Formatting the field names of every character
+// and foot cost about 370 ns per foot (footfall-bench codec), more than the decode itself, so
+// names are only built for a character that fails.
+bool CharacterIsValid(const DecodedCharacter& c, const Limits& limits) {
+  if (c.foot_count > limits.max_feet_per_character) return false;
+  if (!VecIsValid(c.input.root_position, limits.max_coordinate_m) ||
+      !QuatIsValid(c.input.root_rotation, limits.quaternion_tolerance) ||
+      !VecIsValid(c.input.root_velocity_mps, limits.max_speed_mps)) {
+    return false;
+  }
+  for (const core::FootInput& foot : c.input.feet) {
+    if (!VecIsValid(foot.ankle_position, limits.max_coordinate_m) ||
+        !QuatIsValid(foot.ankle_rotation, limits.quaternion_tolerance)) {
+      return false;
+    }
+    if (foot.toe_position && !VecIsValid(*foot.toe_position, limits.max_coordinate_m)) {
+      return false;
+    }
+    if (foot.contact_weight && !(*foot.contact_weight >= 0.0f && *foot.contact_weight <= 1.0f)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 // Validates one decoded character; returns the first problem or an empty string.
 std::string CheckCharacter(const DecodedCharacter& c, size_t index, const Limits& limits) {
+  if (CharacterIsValid(c, limits)) return {};
   const std::string prefix = fmt::format("characters[{}]", index);
   if (c.foot_count > limits.max_feet_per_character) {
     return fmt::format("{}.feet has {} feet (limit {})", prefix, c.foot_count,

@@ -1,0 +1,1074 @@
+// footfall-bench: one run, one machine, every figure beside the limit it is compared with.
+//
+//   echo_rtt_us     raw gRPC bidi echo (tests/bench/echo_server.h) of as many bytes as a
+//                   one-character PoseFrame: the floor of a round trip on this machine
+//   stream_rtt_us   StreamCorrections ping-pong, one character, the real server (in-process,
+//                   127.0.0.1:0), interleaved with the echo in rounds so both see the same noise
+//   batch           ping-pong with 1 .. 5000 characters per frame, nested and packed
+//   solver          core::SolveCharacter in-process (no network) per algorithm and probe count,
+//                   beside raw Embree tracing exactly the rays the solver cast (recorded)
+//   embree, bullet  the same foot rays on the same mesh: rtcIntersect1, rtcIntersect8 packets,
+//                   Bullet's btCollisionWorld::rayTest on a btBvhTriangleMeshShape
+//   level_build     generated terrains of 10k .. 4M triangles: build time and resident memory
+//   machine         CPU, cores, library versions
+// Rates are medians of repeated passes; latencies are percentiles of every round trip. The
+// process exits 1 when any frame was not answered cleanly (the smoke test relies on it).
+#include <fmt/format.h>
+#include <google/protobuf/arena.h>
+#include <grpcpp/grpcpp.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "footfall/bench/echo.grpc.pb.h"
+#include "footfall/v1/placement.grpc.pb.h"
+#include "server/core/solver.h"
+#include "server/level/demo_level.h"
+#include "server/level/embree_device.h"
+#include "server/level/level.h"
+#include "server/level/level_file.h"
+#include "server/service/frame_solver.h"
+#include "server/service/proto_convert.h"
+#include "server/service/server.h"
+#include "server/service/worker_pool.h"
+#include "tests/bench/bullet_scene.h"
+#include "tests/bench/characters.h"
+#include "tests/bench/echo_server.h"
+#include "tests/bench/latency_stats.h"
+#include "tests/bench/machine_info.h"
+#include "tests/bench/pose_frames.h"
+#include "tests/bench/raw_embree.h"
+#include "tests/bench/terrain.h"
+
+namespace footfall::bench {
+namespace {
+
+namespace pb = ::footfall::v1;
+using Clock = std::chrono::steady_clock;
+using Json = nlohmann::ordered_json;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Wall-clock seconds of f(): latencies and multi-threaded work (level builds).
+template <typename F>
+double TimeSeconds(F&& f) {
+  const Clock::time_point start = Clock::now();
+  f();
+  return SecondsSince(start);
+}
+
+double ThreadCpuNow() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// CPU seconds this thread spent in f(): the single-threaded rates (rays, solver, codec). On a
+// machine shared with other work, time spent descheduled does not count against them.
+template <typename F>
+double CpuSeconds(F&& f) {
+  const double start = ThreadCpuNow();
+  f();
+  return ThreadCpuNow() - start;
+}
+
+struct Options {
+  std::string json_path;
+  bool quick = false;
+  std::string level_path;
+  int probes = 0;                 // batch / stream settings; 0 = the server's default
+  std::string algorithm;          // "ankle" / "toes"; empty = the server's default
+  size_t server_threads = 0;      // 0 = hardware concurrency
+  std::vector<std::string> only;  // sections to run (rays, solver, network, build); empty = all
+  bool Runs(const std::string& section) const {
+    return only.empty() || std::find(only.begin(), only.end(), section) != only.end();
+  }
+};
+
+// Everything one run measures on: the mesh, its Level, raw Embree and Bullet on the same mesh,
+// and the characters standing on it.
+struct Workload {
+  level::EmbreeDevice device;
+  std::string level_name;
+  level::MeshData mesh;
+  std::shared_ptr<const level::Level> level;
+  std::unique_ptr<RawEmbreeScene> raw;
+  // Built with the Level's scene flags (server/level/level.cc kSceneFlags: robust).
+  std::unique_ptr<RawEmbreeScene> raw_level_flags;
+  std::vector<BenchCharacter> pool;  // at least 5000 (cycled when the level has less room)
+};
+
+void LoadWorkload(const Options& options, Workload* w) {
+  std::filesystem::path path = options.level_path;
+  if (path.empty()) {
+    const std::filesystem::path nav =
+        std::filesystem::path(FOOTFALL_DATA_DIR) / "levels" / "nav_test.obj";
+    if (std::filesystem::exists(nav)) path = nav;
+  }
+  if (path.empty()) {
+    std::fprintf(stderr, "NOTE: no --level and no nav_test.obj: benchmarking the demo level\n");
+    w->mesh = level::BuildDemoLevel();
+    w->level_name = "demo";
+  } else {
+    auto mesh = level::LoadLevelFile(path, path.filename().string(), {});
+    if (!mesh.ok()) {
+      std::fprintf(stderr, "%s\n", mesh.status().message().c_str());
+      std::exit(2);
+    }
+    w->mesh = std::move(*mesh);
+    w->level_name = path.filename().string();
+  }
+  auto built = level::Level::Build(w->device, w->mesh, level::AssignLayers(w->mesh, {}), "bench", 1,
+                                   w->level_name);
+  if (!built.ok()) {
+    std::fprintf(stderr, "%s\n", built.status().message().c_str());
+    std::exit(2);
+  }
+  w->level = *built;
+  w->raw = std::make_unique<RawEmbreeScene>(w->device.get(), w->mesh);
+  w->raw_level_flags =
+      std::make_unique<RawEmbreeScene>(w->device.get(), w->mesh, int{RTC_SCENE_FLAG_ROBUST});
+  const level::LevelInfo& info = w->level->info();
+  std::vector<BenchCharacter> placed =
+      PlaceCharacters(*w->level, info.bounds_min, info.bounds_max, 8192);
+  if (placed.empty()) {
+    std::fprintf(stderr, "%s: no walkable ground found for characters\n", w->level_name.c_str());
+    std::exit(2);
+  }
+  w->pool = placed.size() >= 5000 ? std::move(placed) : Cycle(placed, 5000);
+}
+
+// The rays a 1-probe toes solver casts for the feet: straight down from ray_start_above_m above
+// each toe base to ray_length_below_m below it.
+std::vector<core::GroundRay> FootRays(std::span<const BenchCharacter> characters) {
+  const core::SolverSettings defaults;
+  std::vector<core::GroundRay> rays;
+  for (const BenchCharacter& c : characters) {
+    for (const BenchFoot& f : c.feet) {
+      core::GroundRay ray;
+      ray.origin = f.toe_position + glm::vec3(0.0f, defaults.ray_start_above_m, 0.0f);
+      ray.max_distance_m = defaults.ray_start_above_m + defaults.ray_length_below_m;
+      rays.push_back(ray);
+    }
+  }
+  return rays;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rays: raw Embree, footfall's Level wrapper, Bullet.
+
+struct RayFigures {
+  size_t rays = 0;
+  double embree1_rays_per_s = 0, embree8_rays_per_s = 0, level_rays_per_s = 0;
+  double bullet_rays_per_s = 0;
+  double embree8_level_flags_rays_per_s = 0;  // packets on a scene built like the Level's
+  double embree1_over_bullet = 0, embree8_over_bullet = 0;  // medians of per-pass ratios
+  uint64_t embree_hits = 0, bullet_hits = 0;
+};
+
+RayFigures MeasureRays(const Workload& w, const Options& options) {
+  std::vector<core::GroundRay> rays = FootRays(w.pool);
+  if (options.quick && rays.size() > 4096) rays.resize(4096);
+  BulletScene bullet(w.mesh);
+  std::vector<core::GroundHit> hits(64);
+  RayFigures out;
+  out.rays = rays.size();
+  std::vector<double> e1, e8, e8f, lv, bt, r1, r8;
+  const int passes = options.quick ? 3 : 9;
+  const double n = static_cast<double>(rays.size());
+  for (int pass = 0; pass < passes; ++pass) {
+    const double t1 = CpuSeconds([&] { out.embree_hits = w.raw->Intersect1(rays); });
+    const double t8 = CpuSeconds([&] { w.raw->Intersect8(rays); });
+    const double t8f = CpuSeconds([&] { w.raw_level_flags->Intersect8(rays); });
+    const double tl = CpuSeconds([&] {
+      for (size_t b = 0; b < rays.size(); b += 64) {
+        const size_t count = std::min<size_t>(64, rays.size() - b);
+        w.level->CastRays(std::span(rays).subspan(b, count), std::span(hits).first(count));
+      }
+    });
+    const double tb = CpuSeconds([&] { out.bullet_hits = bullet.RayTest(rays); });
+    e1.push_back(n / t1);
+    e8.push_back(n / t8);
+    e8f.push_back(n / t8f);
+    lv.push_back(n / tl);
+    bt.push_back(n / tb);
+    r1.push_back(tb / t1);
+    r8.push_back(tb / t8);
+  }
+  out.embree1_rays_per_s = Median(e1);
+  out.embree8_rays_per_s = Median(e8);
+  out.embree8_level_flags_rays_per_s = Median(e8f);
+  out.level_rays_per_s = Median(lv);
+  out.bullet_rays_per_s = Median(bt);
+  out.embree1_over_bullet = Median(r1);
+  out.embree8_over_bullet = Median(r8);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Solver, in-process.
+
+// Passes every call on and keeps a copy of the rays, so raw Embree can trace exactly what the
+// solver traced, in the same batches.
+class RecordingGround final : public core::GroundQuery {
+ public:
+  explicit RecordingGround(const core::GroundQuery& inner) : inner_(inner) {}
+  void CastRays(std::span<const core::GroundRay> rays,
+                std::span<core::GroundHit> hits) const override {
+    rays_.insert(rays_.end(), rays.begin(), rays.end());
+    batches_.push_back(rays.size());
+    inner_.CastRays(rays, hits);
+  }
+  const std::vector<core::GroundRay>& rays() const { return rays_; }
+  const std::vector<size_t>& batches() const { return batches_; }
+
+ private:
+  const core::GroundQuery& inner_;
+  mutable std::vector<core::GroundRay> rays_;
+  mutable std::vector<size_t> batches_;
+};
+
+struct SolverFigures {
+  std::string algorithm;
+  uint32_t probes = 0;
+  bool stateful = false;
+  double feet_per_s = 0;
+  double rays_per_foot = 0;
+  double solver_rays_per_s = 0;   // rays the solver cast / solver time
+  double raw_rays_per_s = 0;      // raw Embree on the same rays: best of 1-by-1 and packets
+  double solver_over_embree = 0;  // median of per-pass solver_rays_per_s / raw_rays_per_s
+  // The same against raw Embree on a scene built with the Level's flags (robust): what
+  // the solver adds on top of the rays it casts through the Level's BVH.
+  double raw_level_flags_rays_per_s = 0;
+  double solver_over_embree_level_flags = 0;
+  double raw1_rays_per_s = 0, raw8_rays_per_s = 0;  // the two raw variants, default scene
+};
+
+SolverFigures MeasureSolver(const Workload& w, const Options& options, core::Algorithm algorithm,
+                            uint32_t probes, bool stateful) {
+  SolverFigures out;
+  out.algorithm = algorithm == core::Algorithm::kAnkle ? "ankle" : "toes";
+  out.probes = probes;
+  out.stateful = stateful;
+  core::SolverSettings settings;
+  settings.algorithm = algorithm;
+  settings.probe_count = probes;
+  const size_t count = options.quick ? 1000 : 4096;
+  CoreCharacters characters = ToCore(std::span(w.pool).first(std::min(count, w.pool.size())));
+  std::vector<core::CharacterState> states(characters.characters.size());
+  core::CharacterOutput output;
+  double time_s = 0.0;
+  const auto solve_all = [&](const core::GroundQuery& ground) {
+    for (size_t i = 0; i < characters.characters.size(); ++i) {
+      core::CharacterInput& input = characters.characters[i];
+      input.time_s = time_s;
+      core::SolveCharacter(ground, settings, input, stateful ? &states[i] : nullptr, &output);
+    }
+    time_s += 1.0 / 60.0;
+  };
+  RecordingGround recording(*w.level);
+  solve_all(recording);  // also warms the caches and sizes every buffer
+  const std::vector<core::GroundRay>& rays = recording.rays();
+  const double feet = static_cast<double>(characters.foot_count());
+  const double ray_count = static_cast<double>(rays.size());
+  out.rays_per_foot = ray_count / feet;
+  std::vector<double> feet_rates, solver_ray_rates, raw_rates, ratios, raw_flags_rates,
+      flags_ratios, raw1_rates, raw8_rates;
+  const int passes = options.quick ? 3 : 7;
+  for (int pass = 0; pass < passes; ++pass) {
+    const double ts = CpuSeconds([&] { solve_all(*w.level); });
+    const double t8 = CpuSeconds([&] {
+      size_t begin = 0;
+      for (size_t batch : recording.batches()) {
+        w.raw->Intersect8(std::span(rays).subspan(begin, batch));
+        begin += batch;
+      }
+    });
+    const double t1 = CpuSeconds([&] { w.raw->Intersect1(rays); });
+    const double t8f = CpuSeconds([&] {
+      size_t begin = 0;
+      for (size_t batch : recording.batches()) {
+        w.raw_level_flags->Intersect8(std::span(rays).subspan(begin, batch));
+        begin += batch;
+      }
+    });
+    const double t1f = CpuSeconds([&] { w.raw_level_flags->Intersect1(rays); });
+    const double raw = ray_count / std::min(t1, t8);
+    raw1_rates.push_back(ray_count / t1);
+    raw8_rates.push_back(ray_count / t8);
+    const double raw_flags = ray_count / std::min(t1f, t8f);
+    raw_flags_rates.push_back(raw_flags);
+    flags_ratios.push_back(ray_count / ts / raw_flags);
+    feet_rates.push_back(feet / ts);
+    solver_ray_rates.push_back(ray_count / ts);
+    raw_rates.push_back(raw);
+    ratios.push_back(ray_count / ts / raw);
+  }
+  out.feet_per_s = Median(feet_rates);
+  out.solver_rays_per_s = Median(solver_ray_rates);
+  out.raw_rays_per_s = Median(raw_rates);
+  out.solver_over_embree = Median(ratios);
+  out.raw_level_flags_rays_per_s = Median(raw_flags_rates);
+  out.solver_over_embree_level_flags = Median(flags_ratios);
+  out.raw1_rays_per_s = Median(raw1_rates);
+  out.raw8_rays_per_s = Median(raw8_rates);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Network: echo, one-character stream, batch sweep.
+
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(64 << 20);
+  args.SetMaxSendMessageSize(64 << 20);
+  // A connection of its own (gRPC otherwise shares one between channels to one address).
+  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+}
+
+// One StreamCorrections stream driven as a ping-pong: write a frame, read its answer.
+class CorrectionStream {
+ public:
+  explicit CorrectionStream(const std::shared_ptr<grpc::Channel>& channel)
+      : stub_(pb::FootPlacementService::NewStub(channel)),
+        stream_(stub_->StreamCorrections(&context_)) {}
+
+  // Sends `frame` with the next frame id; true when it was answered cleanly (same frame id, every
+  // foot, no error). `rtt_us` is the write-to-answer time.
+  bool RoundTrip(pb::PoseFrame* frame, size_t feet, double* rtt_us) {
+    ++frame_id_;
+    frame->set_frame_id(frame_id_);
+    frame->set_time_s(static_cast<double>(frame_id_) / 60.0);
+    const Clock::time_point start = Clock::now();
+    if (!stream_->Write(*frame) || !stream_->Read(&answer_)) return false;
+    *rtt_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
+    return answer_.frame_id() == frame_id_ && AnswerErrors(answer_) == 0 &&
+           AnsweredFeet(answer_) == feet;
+  }
+  const pb::CorrectionFrame& answer() const { return answer_; }
+
+  grpc::Status Close() {
+    stream_->WritesDone();
+    return stream_->Finish();
+  }
+
+ private:
+  std::unique_ptr<pb::FootPlacementService::Stub> stub_;
+  grpc::ClientContext context_;
+  std::unique_ptr<grpc::ClientReaderWriter<pb::PoseFrame, pb::CorrectionFrame>> stream_;
+  pb::CorrectionFrame answer_;
+  uint64_t frame_id_ = 0;
+};
+
+class EchoStream {
+ public:
+  explicit EchoStream(const std::shared_ptr<grpc::Channel>& channel)
+      : stub_(Echo::NewStub(channel)), stream_(stub_->Stream(&context_)) {}
+
+  bool RoundTrip(const EchoMessage& message, double* rtt_us) {
+    const Clock::time_point start = Clock::now();
+    if (!stream_->Write(message) || !stream_->Read(&reply_)) return false;
+    *rtt_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
+    return reply_.payload().size() == message.payload().size();
+  }
+
+  grpc::Status Close() {
+    stream_->WritesDone();
+    return stream_->Finish();
+  }
+
+ private:
+  std::unique_ptr<Echo::Stub> stub_;
+  grpc::ClientContext context_;
+  std::unique_ptr<grpc::ClientReaderWriter<EchoMessage, EchoMessage>> stream_;
+  EchoMessage reply_;
+};
+
+struct NetworkFigures {
+  size_t pose_frame_bytes = 0, correction_frame_bytes = 0;
+  LatencySummary echo, stream;
+  LatencySummary echo_with_sync;  // the echo server with a sync service registered as well
+  // Process CPU time (client + server threads) per round trip, microseconds: less disturbed by
+  // other work on the machine than the latencies.
+  double echo_cpu_us = 0, stream_cpu_us = 0, echo_with_sync_cpu_us = 0;
+  double echo_with_sync_over_echo_p50 = 0;
+  double stream_over_echo_p50 = 0;  // median over rounds of stream p50 / echo p50
+  struct Batch {
+    size_t characters = 0;
+    WireForm form = WireForm::kNested;
+    LatencySummary rtt;
+    double feet_per_s = 0;
+    double server_time_us_p50 = 0;
+    size_t request_bytes = 0, answer_bytes = 0;
+  };
+  std::vector<Batch> batches;
+  uint64_t errors = 0;
+};
+
+void ApplyBatchSettings(const Options& options, pb::PoseFrame* frame) {
+  if (options.probes > 0) frame->mutable_settings()->set_probe_count(options.probes);
+  if (options.algorithm == "ankle") frame->mutable_settings()->set_algorithm(pb::ALGORITHM_ANKLE);
+  if (options.algorithm == "toes") frame->mutable_settings()->set_algorithm(pb::ALGORITHM_TOES);
+}
+
+NetworkFigures MeasureNetwork(const Workload& w, const Options& options) {
+  NetworkFigures out;
+  service::ServerOptions server_options;
+  server_options.listen = "127.0.0.1:0";
+  server_options.demo_level = false;
+  server_options.threads = options.server_threads;
+  auto started = service::Server::Start(server_options);
+  if (!started.ok()) {
+    std::fprintf(stderr, "server: %s\n", started.status().message().c_str());
+    std::exit(2);
+  }
+  std::unique_ptr<service::Server> server = std::move(*started);
+  if (auto info = server->levels().Commit("bench", w.mesh, {}, w.level_name); !info.ok()) {
+    std::fprintf(stderr, "server: %s\n", info.status().message().c_str());
+    std::exit(2);
+  }
+  EchoServer echo_server;
+  EchoServer echo_sync_server(/*with_sync_service=*/true);
+  const auto footfall_channel = MakeChannel(server->address());
+  const auto echo_channel = MakeChannel(echo_server.address());
+  const auto echo_sync_channel = MakeChannel(echo_sync_server.address());
+
+  // One character, interleaved with the echo of as many bytes.
+  pb::PoseFrame one;
+  one.set_level_id("bench");
+  FillFrame(std::span(w.pool).first(1), WireForm::kNested, &one);
+  ApplyBatchSettings(options, &one);
+  one.set_frame_id(1);
+  one.set_time_s(1.0);
+  out.pose_frame_bytes = one.ByteSizeLong();
+  const EchoMessage echo_message = MakeEchoMessage(out.pose_frame_bytes);
+  {
+    CorrectionStream stream(footfall_channel);
+    EchoStream echo(echo_channel);
+    EchoStream echo_sync(echo_sync_channel);
+    const int rounds = options.quick ? 2 : 10;
+    const int per_round = options.quick ? 100 : 300;
+    const int warmup = options.quick ? 50 : 300;
+    std::vector<double> echo_us, stream_us, echo_sync_us, round_ratios, sync_ratios;
+    std::vector<double> echo_cpu, stream_cpu, echo_sync_cpu;
+    const auto process_cpu_s = [] {
+      timespec t{};
+      clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+      return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+    };
+    double rtt_us = 0;
+    for (int i = 0; i < warmup; ++i) {
+      out.errors += !stream.RoundTrip(&one, 2, &rtt_us);
+      out.errors += !echo.RoundTrip(echo_message, &rtt_us);
+      out.errors += !echo_sync.RoundTrip(echo_message, &rtt_us);
+    }
+    out.correction_frame_bytes = stream.answer().ByteSizeLong();
+    for (int round = 0; round < rounds; ++round) {
+      std::vector<double> e, s;
+      double cpu0 = process_cpu_s();
+      for (int i = 0; i < per_round; ++i) {
+        if (echo.RoundTrip(echo_message, &rtt_us))
+          e.push_back(rtt_us);
+        else
+          ++out.errors;
+      }
+      double cpu1 = process_cpu_s();
+      echo_cpu.push_back((cpu1 - cpu0) * 1e6 / per_round);
+      for (int i = 0; i < per_round; ++i) {
+        if (stream.RoundTrip(&one, 2, &rtt_us))
+          s.push_back(rtt_us);
+        else
+          ++out.errors;
+      }
+      cpu0 = process_cpu_s();
+      stream_cpu.push_back((cpu0 - cpu1) * 1e6 / per_round);
+      std::vector<double> es;
+      for (int i = 0; i < per_round; ++i) {
+        if (echo_sync.RoundTrip(echo_message, &rtt_us))
+          es.push_back(rtt_us);
+        else
+          ++out.errors;
+      }
+      echo_sync_cpu.push_back((process_cpu_s() - cpu0) * 1e6 / per_round);
+      round_ratios.push_back(Summarize(s).p50_us / std::max(Summarize(e).p50_us, 1e-9));
+      sync_ratios.push_back(Summarize(es).p50_us / std::max(Summarize(e).p50_us, 1e-9));
+      echo_sync_us.insert(echo_sync_us.end(), es.begin(), es.end());
+      echo_us.insert(echo_us.end(), e.begin(), e.end());
+      stream_us.insert(stream_us.end(), s.begin(), s.end());
+    }
+    out.echo = Summarize(echo_us);
+    out.stream = Summarize(stream_us);
+    out.stream_over_echo_p50 = Median(round_ratios);
+    out.echo_with_sync = Summarize(echo_sync_us);
+    out.echo_with_sync_over_echo_p50 = Median(sync_ratios);
+    out.echo_cpu_us = Median(echo_cpu);
+    out.stream_cpu_us = Median(stream_cpu);
+    out.echo_with_sync_cpu_us = Median(echo_sync_cpu);
+    out.errors += !stream.Close().ok();
+    out.errors += !echo.Close().ok();
+    out.errors += !echo_sync.Close().ok();
+  }
+
+  // The batch sweep: a fresh stream per size and form.
+  for (size_t characters : {1, 10, 100, 1000, 5000}) {
+    for (WireForm form : {WireForm::kNested, WireForm::kPacked}) {
+      NetworkFigures::Batch batch;
+      batch.characters = characters;
+      batch.form = form;
+      pb::PoseFrame frame;
+      frame.set_level_id("bench");
+      FillFrame(std::span(w.pool).first(characters), form, &frame);
+      ApplyBatchSettings(options, &frame);
+      batch.request_bytes = frame.ByteSizeLong();
+      const size_t feet = characters * 2;
+      int iterations = characters <= 10     ? 2000
+                       : characters <= 100  ? 1000
+                       : characters <= 1000 ? 300
+                                            : 60;
+      if (options.quick) iterations = std::max(4, iterations / 20);
+      const int warmup = std::max(3, iterations / 10);
+      CorrectionStream stream(footfall_channel);
+      std::vector<double> rtts, server_us;
+      double rtt_us = 0;
+      for (int i = 0; i < warmup; ++i) out.errors += !stream.RoundTrip(&frame, feet, &rtt_us);
+      batch.answer_bytes = stream.answer().ByteSizeLong();
+      for (int i = 0; i < iterations; ++i) {
+        if (stream.RoundTrip(&frame, feet, &rtt_us)) {
+          rtts.push_back(rtt_us);
+          server_us.push_back(static_cast<double>(stream.answer().server_time_us()));
+        } else {
+          ++out.errors;
+        }
+      }
+      out.errors += !stream.Close().ok();
+      double total_us = 0;
+      for (double r : rtts) total_us += r;
+      batch.feet_per_s =
+          total_us > 0 ? static_cast<double>(feet * rtts.size()) / (total_us * 1e-6) : 0.0;
+      batch.rtt = Summarize(rtts);
+      batch.server_time_us_p50 = Summarize(server_us).p50_us;
+      out.batches.push_back(batch);
+      std::fprintf(stderr, "  batch %5zu %s: p50 %.0f us\n", characters,
+                   std::string(WireFormName(form)).c_str(), batch.rtt.p50_us);
+    }
+  }
+  server->Shutdown();
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Codec: every (de)serialization step of one round trip, in-process, per foot.
+
+struct CodecFigures {
+  WireForm form = WireForm::kNested;
+  size_t characters = 0;
+  // Nanoseconds per foot, medians of repeated passes.
+  double client_serialize_ns = 0;     // PoseFrame -> bytes
+  double server_parse_ns = 0;         // bytes -> reused heap PoseFrame (Clear frees submessages)
+  double server_parse_arena_ns = 0;   // bytes -> PoseFrame on an arena reset per frame (the
+                                      // stream reactor's FrameSlot)
+  double server_decode_ns = 0;        // PoseFrame -> core (DecodeFrame, validation)
+  double server_encode_ns = 0;        // core -> reused CorrectionFrame (EncodeCorrections)
+  double server_encode_clear_ns = 0;  // the same after CorrectionFrame::Clear()
+  double server_serialize_ns = 0;     // CorrectionFrame -> bytes
+  double client_parse_ns = 0;         // bytes -> reused CorrectionFrame
+};
+
+CodecFigures MeasureCodec(const Workload& w, const Options& options, WireForm form,
+                          size_t characters) {
+  CodecFigures out;
+  out.form = form;
+  out.characters = characters;
+  pb::PoseFrame request, server_request;
+  request.set_level_id("bench");
+  request.set_frame_id(1);
+  FillFrame(std::span(w.pool).first(characters), form, &request);
+  service::DecodedFrame decoded;
+  const core::SolverSettings defaults;
+  const service::Limits limits;
+  pb::CorrectionFrame answer, client_answer;
+  std::string request_bytes, answer_bytes;
+  const double feet = static_cast<double>(characters * 2);
+  std::vector<double> cs, sp, spa, sd, se, sec, ss, cp;
+  std::vector<char> block(16 << 10);
+  google::protobuf::ArenaOptions arena_options;
+  arena_options.initial_block = block.data();
+  arena_options.initial_block_size = block.size();
+  arena_options.max_block_size = size_t{1} << 20;
+  google::protobuf::Arena arena(arena_options);
+  const int passes = options.quick ? 3 : 9;
+  for (int pass = 0; pass < passes + 1; ++pass) {
+    const double t_cs = CpuSeconds([&] { request.SerializeToString(&request_bytes); });
+    const double t_sp = CpuSeconds([&] { server_request.ParseFromString(request_bytes); });
+    const double t_spa = CpuSeconds([&] {
+      arena.Reset();
+      google::protobuf::Arena::CreateMessage<pb::PoseFrame>(&arena)->ParseFromString(request_bytes);
+    });
+    const double t_sd =
+        CpuSeconds([&] { (void)service::DecodeFrame(server_request, defaults, limits, &decoded); });
+    service::SolveCharacters(*w.level, {}, 0, decoded.characters.size(), &decoded);
+    const double t_sec = CpuSeconds([&] {
+      answer.Clear();
+      service::EncodeCorrections(decoded, &answer);
+    });
+    const double t_se = CpuSeconds([&] { service::EncodeCorrections(decoded, &answer); });
+    const double t_ss = CpuSeconds([&] { answer.SerializeToString(&answer_bytes); });
+    const double t_cp = CpuSeconds([&] { client_answer.ParseFromString(answer_bytes); });
+    if (pass == 0) continue;  // warm-up: buffers sized
+    cs.push_back(t_cs * 1e9 / feet);
+    sp.push_back(t_sp * 1e9 / feet);
+    spa.push_back(t_spa * 1e9 / feet);
+    sd.push_back(t_sd * 1e9 / feet);
+    se.push_back(t_se * 1e9 / feet);
+    sec.push_back(t_sec * 1e9 / feet);
+    ss.push_back(t_ss * 1e9 / feet);
+    cp.push_back(t_cp * 1e9 / feet);
+  }
+  out.client_serialize_ns = Median(cs);
+  out.server_parse_ns = Median(sp);
+  out.server_parse_arena_ns = Median(spa);
+  out.server_decode_ns = Median(sd);
+  out.server_encode_ns = Median(se);
+  out.server_encode_clear_ns = Median(sec);
+  out.server_serialize_ns = Median(ss);
+  out.client_parse_ns = Median(cp);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The server's frame split: one decoded 1000-character frame solved inline (one thread) and
+// through FrameSolver on a WorkerPool of all cores, wall-clock; what a large frame gets from
+// the second core on this (shared) machine.
+
+struct PoolFigures {
+  uint32_t probes = 0;
+  double inline_us = 0, pool_us = 0;
+};
+
+PoolFigures MeasurePool(const Workload& w, const Options& options, uint32_t probes) {
+  PoolFigures out;
+  out.probes = probes;
+  pb::PoseFrame request;
+  request.set_level_id("bench");
+  FillFrame(std::span(w.pool).first(1000), WireForm::kPacked, &request);
+  service::DecodedFrame decoded;
+  core::SolverSettings settings;
+  settings.probe_count = probes;
+  if (!service::DecodeFrame(request, settings, service::Limits(), &decoded).ok()) std::exit(2);
+  service::WorkerPool pool(std::max(1u, std::thread::hardware_concurrency()));
+  service::FrameSolver inline_solver;
+  service::FrameSolver pool_solver;
+  pool_solver.pool = &pool;
+  std::vector<double> inline_us, pool_us;
+  const int passes = options.quick ? 5 : 41;
+  for (int pass = 0; pass < passes; ++pass) {
+    inline_us.push_back(1e6 *
+                        TimeSeconds([&] { inline_solver.Solve(*w.level, {}, &decoded, [] {}); }));
+    std::mutex mutex;
+    std::condition_variable cv;
+    bool done = false;
+    pool_us.push_back(1e6 * TimeSeconds([&] {
+                        pool_solver.Solve(*w.level, {}, &decoded, [&] {
+                          std::lock_guard lock(mutex);
+                          done = true;
+                          cv.notify_one();
+                        });
+                        std::unique_lock lock(mutex);
+                        cv.wait(lock, [&] { return done; });
+                      }));
+  }
+  out.inline_us = Median(inline_us);
+  out.pool_us = Median(pool_us);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Level build.
+
+struct BuildFigures {
+  size_t triangles = 0;
+  double build_ms = 0;
+  double resident_bytes_per_triangle = 0;  // RSS delta: the level alone, mesh freed
+  double embree_bytes_per_triangle = 0;    // LevelInfo::memory_bytes (Embree's own count)
+};
+
+BuildFigures MeasureBuild(const level::EmbreeDevice& device, size_t min_triangles, int passes) {
+  BuildFigures out;
+  std::vector<double> times_ms, resident, counted;
+  for (int pass = 0; pass < passes; ++pass) {
+    TrimHeap();
+    const uint64_t rss_before = ResidentBytes();
+    std::shared_ptr<const level::Level> level;
+    {
+      level::MeshData mesh = MakeTerrain(min_triangles);
+      const std::vector<uint8_t> layers(mesh.triangle_count(), 0);
+      out.triangles = mesh.triangle_count();
+      const double seconds = TimeSeconds([&] {
+        auto built = level::Level::Build(device, mesh, layers, "terrain", 1, "terrain");
+        if (!built.ok()) {
+          std::fprintf(stderr, "%s\n", built.status().message().c_str());
+          std::exit(2);
+        }
+        level = *built;
+      });
+      times_ms.push_back(seconds * 1e3);
+    }
+    TrimHeap();
+    const double triangles = static_cast<double>(out.triangles);
+    resident.push_back(static_cast<double>(ResidentBytes() - rss_before) / triangles);
+    counted.push_back(static_cast<double>(level->info().memory_bytes) / triangles);
+  }
+  out.build_ms = Median(times_ms);
+  out.resident_bytes_per_triangle = Median(resident);
+  out.embree_bytes_per_triangle = Median(counted);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Report.
+
+Json Rtt(const LatencySummary& s) {
+  return {{"p50", s.p50_us}, {"p90", s.p90_us}, {"p99", s.p99_us}, {"max", s.max_us}};
+}
+
+std::string Rate(double per_s) {
+  if (per_s >= 1e6) return fmt::format("{:.2f}M", per_s / 1e6);
+  if (per_s >= 1e3) return fmt::format("{:.1f}k", per_s / 1e3);
+  return fmt::format("{:.0f}", per_s);
+}
+
+std::string Verdict(bool met) { return met ? "met" : "MISSED"; }
+
+int Run(const Options& options) {
+  const MachineInfo machine = ReadMachineInfo();
+  std::fprintf(stderr, "footfall-bench%s: %s, %u cores, load %s\n", options.quick ? " --quick" : "",
+               machine.cpu_model.c_str(), machine.cores, machine.load_average.c_str());
+  Workload w;
+  LoadWorkload(options, &w);
+  std::fprintf(stderr, "level %s: %zu triangles, %zu characters\n", w.level_name.c_str(),
+               w.mesh.triangle_count(), w.pool.size());
+
+  RayFigures rays;
+  if (options.Runs("rays")) {
+    std::fprintf(stderr, "rays ...\n");
+    rays = MeasureRays(w, options);
+  }
+  std::vector<SolverFigures> solver;
+  const core::SolverSettings defaults;
+  SolverFigures stateful;
+  if (options.Runs("solver")) {
+    std::fprintf(stderr, "solver ...\n");
+    for (core::Algorithm algorithm : {core::Algorithm::kAnkle, core::Algorithm::kToes}) {
+      for (uint32_t probes : {1u, 3u, 5u}) {
+        solver.push_back(MeasureSolver(w, options, algorithm, probes, /*stateful=*/false));
+      }
+    }
+    stateful =
+        MeasureSolver(w, options, defaults.algorithm, defaults.probe_count, /*stateful=*/true);
+  }
+  std::vector<CodecFigures> codec;
+  if (options.Runs("codec")) {
+    std::fprintf(stderr, "codec ...\n");
+    for (WireForm form : {WireForm::kNested, WireForm::kPacked}) {
+      codec.push_back(MeasureCodec(w, options, form, 1000));
+    }
+  }
+  std::vector<PoolFigures> pool;
+  if (options.Runs("codec")) {
+    for (uint32_t probes : {1u, 5u}) pool.push_back(MeasurePool(w, options, probes));
+  }
+  NetworkFigures network;
+  if (options.Runs("network")) {
+    std::fprintf(stderr, "network ...\n");
+    network = MeasureNetwork(w, options);
+  }
+  std::vector<BuildFigures> builds;
+  if (options.Runs("build")) {
+    std::fprintf(stderr, "level build ...\n");
+    level::EmbreeDevice device;
+    MeasureBuild(device, 10'000, 1);  // starts Embree's threads: not counted
+    std::vector<size_t> sizes = {10'000, 100'000, 1'000'000, 4'000'000};
+    if (options.quick) sizes = {10'000, 100'000};
+    for (size_t size : sizes) {
+      builds.push_back(MeasureBuild(device, size, size >= 4'000'000 ? 1 : 3));
+    }
+  }
+
+  // ---- table
+  const SolverFigures* toes1 = nullptr;
+  for (const SolverFigures& s : solver) {
+    if (s.algorithm == "toes" && s.probes == 1) toes1 = &s;
+  }
+  double min_solver_ratio = solver.empty() ? 0.0 : 1e9;
+  for (const SolverFigures& s : solver)
+    min_solver_ratio = std::min(min_solver_ratio, s.solver_over_embree);
+  const NetworkFigures::Batch* thousand = nullptr;
+  double best_e2e_feet_per_s = 0;
+  for (const NetworkFigures::Batch& b : network.batches) {
+    if (b.characters == 1000 && (thousand == nullptr || b.rtt.p50_us < thousand->rtt.p50_us)) {
+      thousand = &b;
+    }
+    best_e2e_feet_per_s = std::max(best_e2e_feet_per_s, b.feet_per_s);
+  }
+  const BuildFigures* million = nullptr;
+  for (const BuildFigures& b : builds) {
+    if (b.triangles >= 1'000'000 && b.triangles < 2'000'000) million = &b;
+  }
+
+  fmt::print("\nfootfall-bench on {} ({} cores), gRPC {}, Embree {}, protobuf {}\n",
+             machine.cpu_model, machine.cores, machine.grpc_version, machine.embree_version,
+             machine.protobuf_version);
+  fmt::print("level {}: {} triangles; load average at start {}\n\n", w.level_name,
+             w.mesh.triangle_count(), machine.load_average);
+  fmt::print("round trips (us)               p50      p90      p99      max\n");
+  fmt::print("  echo ({:4} B)          {:8.1f} {:8.1f} {:8.1f} {:8.1f}\n", network.pose_frame_bytes,
+             network.echo.p50_us, network.echo.p90_us, network.echo.p99_us, network.echo.max_us);
+  fmt::print("  stream, 1 character    {:8.1f} {:8.1f} {:8.1f} {:8.1f}   stream/echo p50 {:.2f}x\n",
+             network.stream.p50_us, network.stream.p90_us, network.stream.p99_us,
+             network.stream.max_us, network.stream_over_echo_p50);
+  fmt::print("  echo + a sync service  {:8.1f} {:8.1f} {:8.1f} {:8.1f}   its/echo p50 {:.2f}x\n",
+             network.echo_with_sync.p50_us, network.echo_with_sync.p90_us,
+             network.echo_with_sync.p99_us, network.echo_with_sync.max_us,
+             network.echo_with_sync_over_echo_p50);
+  fmt::print(
+      "  CPU per round trip (client + server, us): echo {:.1f}, stream {:.1f}, echo + sync "
+      "service {:.1f}\n",
+      network.echo_cpu_us, network.stream_cpu_us, network.echo_with_sync_cpu_us);
+  fmt::print(
+      "\nbatch (one stream, ping-pong)  p50      p90      p99      max   feet/s  server p50  "
+      "req/ans bytes\n");
+  for (const NetworkFigures::Batch& b : network.batches) {
+    fmt::print("  {:5} {:6}          {:8.0f} {:8.0f} {:8.0f} {:8.0f} {:>8} {:9.0f}  {}/{}\n",
+               b.characters, WireFormName(b.form), b.rtt.p50_us, b.rtt.p90_us, b.rtt.p99_us,
+               b.rtt.max_us, Rate(b.feet_per_s), b.server_time_us_p50, b.request_bytes,
+               b.answer_bytes);
+  }
+  fmt::print(
+      "\nsolver (in-process, CPU time)   feet/s  rays/foot  solver rays/s  raw Embree rays/s  "
+      "solver/embree  (Level's flags: raw rays/s, ratio)\n");
+  std::vector<const SolverFigures*> rows;
+  for (const SolverFigures& s : solver) rows.push_back(&s);
+  if (!solver.empty()) rows.push_back(&stateful);
+  for (const SolverFigures* s : rows) {
+    fmt::print("  {:5} {} probe(s){:10} {:>8} {:9.2f} {:>14} {:>18} {:12.2f}x  ({:>8}, {:.2f}x)\n",
+               s->algorithm, s->probes, s->stateful ? ", stream" : "", Rate(s->feet_per_s),
+               s->rays_per_foot, Rate(s->solver_rays_per_s), Rate(s->raw_rays_per_s),
+               s->solver_over_embree, Rate(s->raw_level_flags_rays_per_s),
+               s->solver_over_embree_level_flags);
+  }
+  if (!codec.empty()) {
+    fmt::print(
+        "\ncodec, ns per foot ({} characters)  client ser  server parse (arena)  decode  "
+        "encode (after Clear)  server ser  client parse  total\n",
+        codec.front().characters);
+    for (const CodecFigures& c : codec) {
+      const double total = c.client_serialize_ns + c.server_parse_arena_ns + c.server_decode_ns +
+                           c.server_encode_ns + c.server_serialize_ns + c.client_parse_ns;
+      fmt::print(
+          "  {:6}                          {:10.1f} {:12.1f} ({:6.1f}) {:7.1f} {:7.1f} "
+          "({:6.1f}) {:11.1f} {:13.1f} {:6.1f}\n",
+          WireFormName(c.form), c.client_serialize_ns, c.server_parse_ns, c.server_parse_arena_ns,
+          c.server_decode_ns, c.server_encode_ns, c.server_encode_clear_ns, c.server_serialize_ns,
+          c.client_parse_ns, total);
+    }
+  }
+  for (const PoolFigures& p : pool) {
+    fmt::print(
+        "  1000 characters, {} probe(s): solved inline {:.0f} us, on the worker pool {:.0f} "
+        "us ({:.2f}x)\n",
+        p.probes, p.inline_us, p.pool_us, p.inline_us / std::max(p.pool_us, 1e-9));
+  }
+  fmt::print("\nrays ({} foot rays, same mesh)  rays/s\n", rays.rays);
+  fmt::print("  Embree rtcIntersect1         {:>8}   {:.1f}x Bullet\n",
+             Rate(rays.embree1_rays_per_s), rays.embree1_over_bullet);
+  fmt::print("  Embree rtcIntersect8 packets {:>8}   {:.1f}x Bullet\n",
+             Rate(rays.embree8_rays_per_s), rays.embree8_over_bullet);
+  fmt::print("  rtcIntersect8, Level's flags  {:>8}   (robust scene)\n",
+             Rate(rays.embree8_level_flags_rays_per_s));
+  fmt::print("  footfall Level::CastRays(64) {:>8}\n", Rate(rays.level_rays_per_s));
+  fmt::print("  Bullet rayTest               {:>8}   (hits: Embree {}, Bullet {})\n",
+             Rate(rays.bullet_rays_per_s), rays.embree_hits, rays.bullet_hits);
+  fmt::print("\nlevel build     triangles  build ms  resident B/tri  Embree-counted B/tri\n");
+  for (const BuildFigures& b : builds) {
+    fmt::print("  {:>20} {:9.1f} {:15.1f} {:21.1f}\n", b.triangles, b.build_ms,
+               b.resident_bytes_per_triangle, b.embree_bytes_per_triangle);
+  }
+  fmt::print("\ntargets\n");
+  fmt::print("  stream p50 <= 1.2x echo p50: {:.2f}x  {}\n", network.stream_over_echo_p50,
+             Verdict(network.stream_over_echo_p50 <= 1.2));
+  if (thousand != nullptr) {
+    fmt::print("  1000 characters p50 < 1 ms: {:.0f} us ({})  {}\n", thousand->rtt.p50_us,
+               WireFormName(thousand->form), Verdict(thousand->rtt.p50_us < 1000));
+  }
+  fmt::print("  solver >= 0.5x raw Embree per ray: worst {:.2f}x  {}\n", min_solver_ratio,
+             Verdict(min_solver_ratio >= 0.5));
+  if (toes1 != nullptr) {
+    fmt::print("  toes 1 probe > 2M feet/s: {}  {}\n", Rate(toes1->feet_per_s),
+               Verdict(toes1->feet_per_s > 2e6));
+  }
+  fmt::print("  end to end > 1M feet/s: {}  {}\n", Rate(best_e2e_feet_per_s),
+             Verdict(best_e2e_feet_per_s > 1e6));
+  if (million != nullptr) {
+    fmt::print("  1M triangles < 1 s, < 120 B/tri: {:.0f} ms, {:.1f} B/tri  {}\n",
+               million->build_ms, million->resident_bytes_per_triangle,
+               Verdict(million->build_ms < 1000 && million->resident_bytes_per_triangle < 120));
+  }
+  fmt::print("  Embree >= 3x Bullet per ray: {:.1f}x  {}\n", rays.embree1_over_bullet,
+             Verdict(rays.embree1_over_bullet >= 3));
+  fmt::print("\nerrors: {}\n", network.errors);
+
+  // ---- JSON
+  if (!options.json_path.empty()) {
+    Json j;
+    j["echo_rtt_us"] = Rtt(network.echo);
+    j["stream_rtt_us"] = Rtt(network.stream);
+    j["batch"] = Json::array();
+    for (const NetworkFigures::Batch& b : network.batches) {
+      j["batch"].push_back({{"characters", b.characters},
+                            {"form", WireFormName(b.form)},
+                            {"rtt_us", Rtt(b.rtt)},
+                            {"feet_per_s", b.feet_per_s}});
+    }
+    j["solver"] = Json::array();
+    for (const SolverFigures& s : solver) {
+      j["solver"].push_back(
+          {{"algorithm", s.algorithm}, {"probes", s.probes}, {"feet_per_s", s.feet_per_s}});
+    }
+    j["embree"] = {{"rtcIntersect1", {{"rays_per_s", rays.embree1_rays_per_s}}},
+                   {"packet", {{"rays_per_s", rays.embree8_rays_per_s}}}};
+    j["bullet"] = {{"rays_per_s", rays.bullet_rays_per_s}};
+    j["level_build"] = Json::array();
+    for (const BuildFigures& b : builds) {
+      j["level_build"].push_back({{"triangles", b.triangles},
+                                  {"build_ms", b.build_ms},
+                                  {"bytes_per_triangle", b.resident_bytes_per_triangle}});
+    }
+    j["machine"] = {{"cpu_model", machine.cpu_model},
+                    {"cores", machine.cores},
+                    {"grpc_version", machine.grpc_version},
+                    {"embree_version", machine.embree_version}};
+    j["ratios"] = {{"stream_over_echo_p50", network.stream_over_echo_p50},
+                   {"solver_over_embree_min", min_solver_ratio},
+                   {"embree_over_bullet", rays.embree1_over_bullet},
+                   {"embree_packet_over_bullet", rays.embree8_over_bullet}};
+    Json details;
+    details["quick"] = options.quick;
+    details["level"] = {{"name", w.level_name}, {"triangles", w.mesh.triangle_count()}};
+    details["load_average_at_start"] = machine.load_average;
+    details["memory_bytes"] = machine.memory_bytes;
+    details["protobuf_version"] = machine.protobuf_version;
+    details["server"] = "in-process service::Server on 127.0.0.1:0, sync client ping-pong";
+    details["batch_settings"] = {
+        {"algorithm", options.algorithm.empty() ? "server default" : options.algorithm},
+        {"probe_count",
+         options.probes > 0 ? options.probes : static_cast<int>(defaults.probe_count)}};
+    details["echo_with_sync_service_rtt_us"] = Rtt(network.echo_with_sync);
+    details["echo_with_sync_service_over_echo_p50"] = network.echo_with_sync_over_echo_p50;
+    details["cpu_us_per_round_trip"] = {{"echo", network.echo_cpu_us},
+                                        {"stream", network.stream_cpu_us},
+                                        {"echo_with_sync_service", network.echo_with_sync_cpu_us}};
+    details["frame_bytes"] = {{"pose_frame", network.pose_frame_bytes},
+                              {"correction_frame", network.correction_frame_bytes}};
+    details["batch"] = Json::array();
+    for (const NetworkFigures::Batch& b : network.batches) {
+      details["batch"].push_back({{"characters", b.characters},
+                                  {"form", WireFormName(b.form)},
+                                  {"server_time_us_p50", b.server_time_us_p50},
+                                  {"request_bytes", b.request_bytes},
+                                  {"answer_bytes", b.answer_bytes}});
+    }
+    details["solver"] = Json::array();
+    std::vector<const SolverFigures*> all;
+    for (const SolverFigures& s : solver) all.push_back(&s);
+    all.push_back(&stateful);
+    for (const SolverFigures* s : all) {
+      details["solver"].push_back(
+          {{"algorithm", s->algorithm},
+           {"probes", s->probes},
+           {"stateful", s->stateful},
+           {"feet_per_s", s->feet_per_s},
+           {"rays_per_foot", s->rays_per_foot},
+           {"solver_rays_per_s", s->solver_rays_per_s},
+           {"raw_embree_rays_per_s", s->raw_rays_per_s},
+           {"solver_over_embree", s->solver_over_embree},
+           {"raw_embree_level_flags_rays_per_s", s->raw_level_flags_rays_per_s},
+           {"solver_over_embree_level_flags", s->solver_over_embree_level_flags},
+           {"raw_embree_intersect1_rays_per_s", s->raw1_rays_per_s},
+           {"raw_embree_packets_rays_per_s", s->raw8_rays_per_s}});
+    }
+    details["rays"] = {{"count", rays.rays},
+                       {"level_cast_rays_per_s", rays.level_rays_per_s},
+                       {"packet_level_flags_rays_per_s", rays.embree8_level_flags_rays_per_s},
+                       {"embree_hits", rays.embree_hits},
+                       {"bullet_hits", rays.bullet_hits}};
+    details["level_build"] = Json::array();
+    for (const BuildFigures& b : builds) {
+      details["level_build"].push_back(
+          {{"triangles", b.triangles},
+           {"resident_bytes_per_triangle", b.resident_bytes_per_triangle},
+           {"embree_counted_bytes_per_triangle", b.embree_bytes_per_triangle}});
+    }
+    details["codec_ns_per_foot"] = Json::array();
+    for (const CodecFigures& c : codec) {
+      details["codec_ns_per_foot"].push_back(
+          {{"form", WireFormName(c.form)},
+           {"characters", c.characters},
+           {"client_serialize", c.client_serialize_ns},
+           {"server_parse_heap", c.server_parse_ns},
+           {"server_parse_arena", c.server_parse_arena_ns},
+           {"server_decode", c.server_decode_ns},
+           {"server_encode", c.server_encode_ns},
+           {"server_encode_after_clear", c.server_encode_clear_ns},
+           {"server_serialize", c.server_serialize_ns},
+           {"client_parse", c.client_parse_ns}});
+    }
+    details["frame_split_1000_characters"] = Json::array();
+    for (const PoolFigures& p : pool) {
+      details["frame_split_1000_characters"].push_back(
+          {{"probes", p.probes}, {"inline_us", p.inline_us}, {"worker_pool_us", p.pool_us}});
+    }
+    details["errors"] = network.errors;
+    j["details"] = details;
+    std::ofstream(options.json_path) << j.dump(2) << "\n";
+  }
+  return network.errors == 0 ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace footfall::bench
+
+int main(int argc, char** argv) {
+  footfall::bench::Options options;
+  CLI::App app{"footfall-bench: footfall beside raw gRPC, raw Embree and Bullet, one run"};
+  app.add_option("--json", options.json_path, "write the figures as JSON to this file");
+  app.add_flag("--quick", options.quick, "a few seconds: fewer iterations, small levels only");
+  app.add_option("--level", options.level_path,
+                 "OBJ/glTF level to measure on (default: nav_test.obj from FOOTFALL_DATA_DIR, "
+                 "else the embedded demo level)");
+  app.add_option("--probes", options.probes, "probe_count for the stream and batch frames")
+      ->check(CLI::IsMember({1, 3, 5}));
+  app.add_option("--algorithm", options.algorithm, "algorithm for the stream and batch frames")
+      ->check(CLI::IsMember({"ankle", "toes"}));
+  app.add_option("--only", options.only, "run only these sections (for profiling)")
+      ->check(CLI::IsMember({"rays", "solver", "codec", "network", "build"}))
+      ->delimiter(',');
+  app.add_option("--server-threads", options.server_threads,
+                 "server worker threads (0 = hardware concurrency)");
+  CLI11_PARSE(app, argc, argv);
+  return footfall::bench::Run(options);
+}

@@ -1,0 +1,12 @@
+# footfall-load: the open-loop load generator (issue 5). ctest runs it for ~2 s against a server
+# it spawns in-process (label bench): every frame answered, no errors; no timing assertions.
+add_executable(footfall-load load_main.cc load_stream.cc level_client.cc)
+footfall_warnings(footfall-load)
+target_compile_definitions(footfall-load PRIVATE FOOTFALL_DATA_DIR="${FOOTFALL_DATA_DIR}")
+target_include_directories(footfall-load PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(footfall-load PRIVATE footfall_bench_frames footfall::service CLI11::CLI11
+                      fmt::fmt nlohmann_json::nlohmann_json)
+add_test(NAME bench.footfall_load_smoke
+         COMMAND footfall-load --spawn --streams 4 --characters 10 --rate-hz 20 --duration-s 2
+                 --reload-every 0.7 --strict --json ${CMAKE_CURRENT_BINARY_DIR}/load_smoke.json)
+set_tests_properties(bench.footfall_load_smoke PROPERTIES LABELS bench TIMEOUT 120)
