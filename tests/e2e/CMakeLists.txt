@@ -1,0 +1,16 @@
+# End-to-end tests: engine loops through the client library against real servers on real ports
+# (footfall-server processes, killable; an in-process server where its stream count is checked).
+footfall_add_test(footfall_e2e_tests
+  SOURCES session_e2e_test.cc concurrency_test.cc backpressure_test.cc engine_slope_test.cc
+          demo_test.cc
+  LIBS footfall::client
+  LABELS client)
+add_dependencies(footfall_e2e_tests footfall-server footfall-demo)
+
+# The fault tests embed a server in the same process: they link the static build of the client
+# (the shared one carries its own copy of the generated protos).
+footfall_add_test(footfall_e2e_fault_tests
+  SOURCES fault_test.cc
+  LIBS footfall_client_static footfall::service
+  LABELS client)
+add_dependencies(footfall_e2e_fault_tests footfall-server footfall-demo)

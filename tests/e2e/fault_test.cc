@@ -1,0 +1,218 @@
+// Faults: the server process is killed (SIGKILL) mid-session and started again on the same port;
+// the engine's calls never block, the last correction fades to weight 0, the session reconnects
+// and answers resume. A client that vanishes mid-stream (its process killed, or its Session
+// destroyed) frees its per-stream state on the server.
+//
+// The in-process server below and the client share one process, so this binary links the static
+// build of the client (one copy of the generated protos).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#include "footfall/client.h"
+#include "server/service/server.h"
+#include "tests/client/frames.h"
+#include "tests/client/server_process.h"
+
+namespace footfall::testing {
+namespace {
+
+using std::chrono::milliseconds;
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+// The demo level's flat lane (z = 0, ground y = 0): always served by a fresh footfall-server.
+PoseFrame DemoFrame() {
+  PoseFrame frame = CrowdFrame("demo", 4, 0.0f, 100, 2.0f);
+  return frame;
+}
+
+// An engine loop at 100 Hz whose every Submit and Latest is timed.
+class EngineLoop {
+ public:
+  explicit EngineLoop(Session* session) : session_(session) {}
+
+  // Runs frames until `done(latest)` is true or `timeout` passes; returns whether done was met.
+  template <typename Done>
+  bool RunUntil(Done done, milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      if (done(Step())) return true;
+      std::this_thread::sleep_for(milliseconds(10));
+    }
+    return false;
+  }
+  LatestStatus Step() {
+    frame_.time_s += 0.01;
+    auto t0 = Clock::now();
+    last_submitted_ = session_->Submit(frame_);
+    auto t1 = Clock::now();
+    const LatestStatus latest = session_->Latest(&answer_);
+    auto t2 = Clock::now();
+    max_submit_ms_ = std::max(max_submit_ms_, Ms(t1 - t0));
+    max_latest_ms_ = std::max(max_latest_ms_, Ms(t2 - t1));
+    return latest;
+  }
+  const CorrectionFrame& answer() const { return answer_; }
+  uint64_t last_submitted() const { return last_submitted_; }
+  double max_submit_ms() const { return max_submit_ms_; }
+  double max_latest_ms() const { return max_latest_ms_; }
+
+ private:
+  Session* session_;
+  PoseFrame frame_ = DemoFrame();
+  CorrectionFrame answer_;
+  double max_submit_ms_ = 0.0, max_latest_ms_ = 0.0;
+  uint64_t last_submitted_ = 0;
+};
+
+TEST(Faults, AKilledServerFadesTheFeetOutAndARestartedOneIsReconnectedWithoutEverBlocking) {
+  ServerProcess server;
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  ClientOptions client_options = TestClientOptions();
+  client_options.reconnect_min = milliseconds(50);
+  client_options.reconnect_max = milliseconds(400);
+  auto client = Client::Connect(server.address(), client_options);
+  ASSERT_TRUE(client.ok()) << client.status().ToString();
+  SessionOptions options;
+  options.fade_time = milliseconds(300);
+  options.stale_after = milliseconds(100);
+  options.reconnect_min = milliseconds(50);
+  options.reconnect_max = milliseconds(400);
+  auto session = (*client)->OpenSession(options);
+  ASSERT_TRUE(session.ok());
+  EngineLoop loop(session->get());
+
+  // Live: answers at full weight.
+  ASSERT_TRUE(loop.RunUntil(
+      [](const LatestStatus& s) { return s.connected && s.available && s.weight_scale == 1.0f; },
+      milliseconds(10000)));
+  const float live_weight = loop.answer().characters.at(0).feet.at(0).position_weight;
+  ASSERT_GT(live_weight, 0.5f);
+
+  // Killed: Latest keeps answering with the last correction, fading to weight 0.
+  const uint64_t submitted_before_kill = loop.last_submitted();
+  server.Kill();
+  const auto killed_at = Clock::now();
+  float previous_scale = 1.0f;
+  bool saw_partial_fade = false, saw_zero = false;
+  while (Clock::now() - killed_at < milliseconds(700)) {
+    const LatestStatus s = loop.Step();
+    ASSERT_TRUE(s.available);
+    // Answers already on their way may still land, but nothing submitted after the kill.
+    ASSERT_LE(s.frame_id, submitted_before_kill);
+    ASSERT_LE(s.weight_scale, previous_scale);  // never back up while the server is away
+    previous_scale = s.weight_scale;
+    const float weight = loop.answer().characters.at(0).feet.at(0).position_weight;
+    EXPECT_NEAR(weight, live_weight * s.weight_scale, 1e-5f);
+    if (s.weight_scale > 0.0f && s.weight_scale < 1.0f) saw_partial_fade = true;
+    if (s.weight_scale == 0.0f) {
+      saw_zero = true;
+      EXPECT_FALSE(s.connected);
+      EXPECT_GE(s.age_s, 0.3);  // at least the fade time after the last answer
+    }
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  EXPECT_TRUE(saw_partial_fade) << "the weights fade over fade_time, they do not pop";
+  EXPECT_TRUE(saw_zero) << "weight 0 once the fade time has passed";
+
+  // Restarted on the same port: the session reconnects and answers come again at full weight.
+  ASSERT_TRUE(server.Restart()) << server.log();
+  const uint64_t before_restart = loop.last_submitted();
+  ASSERT_TRUE(loop.RunUntil(
+      [&](const LatestStatus& s) {
+        return s.connected && s.frame_id > before_restart && s.weight_scale == 1.0f;
+      },
+      milliseconds(15000)))
+      << server.log();
+  const SessionStats stats = (*session)->Stats();
+  EXPECT_GE(stats.reconnects, 1u);
+  EXPECT_GE(stats.streams_started, 2u);
+  EXPECT_TRUE(stats.connected);
+
+  // A bound on blocking, not a benchmark: neither call ever waits for the network.
+  EXPECT_LT(loop.max_latest_ms(), 50.0);
+  EXPECT_LT(loop.max_submit_ms(), 50.0);
+  std::printf("max Latest %.3f ms, max Submit %.3f ms, %llu reconnects, %llu frames lost\n",
+              loop.max_latest_ms(), loop.max_submit_ms(),
+              static_cast<unsigned long long>(stats.reconnects),
+              static_cast<unsigned long long>(stats.frames_lost));
+}
+
+// Correct on a dead server returns within its deadline (it never waits for a reconnect).
+TEST(Faults, CorrectOnAKilledServerReturnsWithinItsDeadline) {
+  ServerProcess server;
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  auto client = Client::Connect(server.address(), TestClientOptions());
+  ASSERT_TRUE(client.ok());
+  auto session = (*client)->OpenSession({});
+  ASSERT_TRUE(session.ok());
+  CorrectionFrame answer;
+  ASSERT_TRUE((*session)->Correct(DemoFrame(), milliseconds(5000), &answer).ok());
+  server.Kill();
+  const auto start = Clock::now();
+  const Status status = (*session)->Correct(DemoFrame(), milliseconds(500), &answer);
+  EXPECT_FALSE(status.ok());
+  EXPECT_TRUE(status.code() == StatusCode::kUnavailable ||
+              status.code() == StatusCode::kDeadlineExceeded)
+      << status.ToString();
+  EXPECT_LT(Ms(Clock::now() - start), 2000.0);
+}
+
+class InProcessServer : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    service::ServerOptions options;
+    options.listen = "127.0.0.1:0";
+    options.threads = 2;
+    auto server = service::Server::Start(options);
+    ASSERT_TRUE(server.ok()) << server.status().message();
+    server_ = std::move(*server);
+  }
+  void TearDown() override {
+    if (server_) server_->Shutdown();
+  }
+  // Waits (at most `timeout`) until the server has `count` streams open.
+  bool WaitForStreams(int64_t count, milliseconds timeout = milliseconds(10000)) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      if (server_->placement_stats().active_streams.load() == count) return true;
+      std::this_thread::sleep_for(milliseconds(10));
+    }
+    return false;
+  }
+  std::unique_ptr<service::Server> server_;
+};
+
+TEST_F(InProcessServer, AClientProcessKilledMidStreamFreesItsSessionOnTheServer) {
+  ScratchDir dir;
+  ChildProcess demo(BinDir() / "footfall-demo",
+                    {"--server", server_->address(), "--seconds", "60", "--characters", "4"},
+                    dir.path() / "demo.log");
+  ASSERT_TRUE(WaitForStreams(1)) << demo.Output();
+  // Answers flow before the client vanishes.
+  const uint64_t answered = server_->placement_stats().frames_answered.load();
+  std::this_thread::sleep_for(milliseconds(100));
+  EXPECT_GT(server_->placement_stats().frames_answered.load(), answered);
+  demo.Kill();
+  EXPECT_TRUE(WaitForStreams(0)) << "the server still holds the vanished client's stream";
+}
+
+TEST_F(InProcessServer, ADestroyedSessionFreesItsStreamOnTheServer) {
+  auto client = Client::Connect(server_->address(), TestClientOptions());
+  ASSERT_TRUE(client.ok());
+  auto session = (*client)->OpenSession({});
+  ASSERT_TRUE(session.ok());
+  CorrectionFrame answer;
+  ASSERT_TRUE((*session)->Correct(DemoFrame(), milliseconds(5000), &answer).ok());
+  ASSERT_TRUE(WaitForStreams(1));
+  session->reset();  // mid-stream, no goodbye
+  EXPECT_TRUE(WaitForStreams(0));
+}
+
+}  // namespace
+}  // namespace footfall::testing
