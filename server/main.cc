@@ -1,7 +1,7 @@
 // footfall-server: flags, wiring, signals. Nothing else.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <string>
@@ -39,7 +39,8 @@ int main(int argc, char** argv) {
   app.add_option("--character-idle-s", limits.character_idle_s,
                  "stream: forget characters absent this long (seconds)")
       ->capture_default_str();
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(log_level));
 

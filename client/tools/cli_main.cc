@@ -1,16 +1,16 @@
 // footfall-cli: call a footfall server from a shell (health, levels, load, unload, raycast,
 // correct one foot). Every call has a deadline (--timeout-ms).
-#include <CLI/CLI.hpp>
 #include <grpcpp/grpcpp.h>
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <string>
 
 #include "footfall/v1/level.grpc.pb.h"
 #include "footfall/v1/placement.grpc.pb.h"
-#include "grpc/health/v1/health.grpc.pb.h"
 #include "google/protobuf/util/json_util.h"
+#include "grpc/health/v1/health.grpc.pb.h"
 
 namespace pb = footfall::v1;
 
@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
   auto* health = app.add_subcommand("health", "grpc.health.v1 Check of the whole server");
   auto* levels = app.add_subcommand("levels", "list the loaded levels");
   std::string id, path;
-  auto* load = app.add_subcommand("load", "load a level file (relative to the server's asset root)");
+  auto* load =
+      app.add_subcommand("load", "load a level file (relative to the server's asset root)");
   load->add_option("id", id)->required();
   load->add_option("path", path)->required();
   auto* unload = app.add_subcommand("unload", "unload a level");

@@ -26,8 +26,8 @@ bool FrameSolver::Solve(const core::GroundQuery& ground,
     done();
     return true;
   }
-  const size_t chunks = std::clamp<size_t>(feet / std::max<size_t>(feet_per_chunk, 1), 1,
-                                           pool->size() * 4);
+  const size_t chunks =
+      std::clamp<size_t>(feet / std::max<size_t>(feet_per_chunk, 1), 1, pool->size() * 4);
   pool->ParallelFor(
       characters, chunks,
       [&ground, states, frame](size_t begin, size_t end) {

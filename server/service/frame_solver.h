@@ -19,9 +19,9 @@ void SolveCharacters(const core::GroundQuery& ground, std::span<core::CharacterS
                      size_t begin, size_t end, DecodedFrame* frame);
 
 struct FrameSolver {
-  WorkerPool* pool = nullptr;       // nullptr: always inline
-  size_t inline_max_feet = 512;     // frames with at most this many feet are solved inline
-  size_t feet_per_chunk = 256;      // pool chunk size, feet
+  WorkerPool* pool = nullptr;    // nullptr: always inline
+  size_t inline_max_feet = 512;  // frames with at most this many feet are solved inline
+  size_t feet_per_chunk = 256;   // pool chunk size, feet
 
   // Solves the whole frame, then calls done(). Returns true when it ran inline (done() already
   // called on this thread); false when handed to the pool (done() runs on a pool thread).

@@ -1,9 +1,9 @@
 #include "server/service/level_service.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <fmt/format.h>
 
 #include "server/service/proto_convert.h"
 #include "server/service/status_map.h"
@@ -44,8 +44,8 @@ grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRe
     spdlog::warn("LoadLevel {} refused: {}", request->level_id(), mesh.status().message());
     return ToGrpcStatus(mesh.status());
   }
-  auto info = store_->Commit(request->level_id(), *mesh, *rules, request->path(),
-                             MillisecondsSince(start));
+  auto info =
+      store_->Commit(request->level_id(), *mesh, *rules, request->path(), MillisecondsSince(start));
   if (!info.ok()) return ToGrpcStatus(info.status());
   spdlog::info("level {} v{} loaded from {}: {} triangles, {:.1f} ms", info->level_id,
                info->version, request->path(), info->triangle_count, info->build_ms);
@@ -108,7 +108,8 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext*,
 grpc::Status LevelService::UnloadLevel(grpc::ServerContext*, const pb::UnloadLevelRequest* request,
                                        pb::UnloadLevelResponse*) {
   if (!store_->Unload(request->level_id())) {
-    return {grpc::StatusCode::NOT_FOUND, fmt::format("level '{}' is not loaded", request->level_id())};
+    return {grpc::StatusCode::NOT_FOUND,
+            fmt::format("level '{}' is not loaded", request->level_id())};
   }
   spdlog::info("level {} unloaded", request->level_id());
   return grpc::Status::OK;
@@ -124,7 +125,8 @@ grpc::Status LevelService::Raycast(grpc::ServerContext*, const pb::RaycastReques
                                    pb::RaycastResponse* response) {
   std::shared_ptr<const level::Level> level = store_->Get(request->level_id());
   if (!level) {
-    return {grpc::StatusCode::NOT_FOUND, fmt::format("level '{}' is not loaded", request->level_id())};
+    return {grpc::StatusCode::NOT_FOUND,
+            fmt::format("level '{}' is not loaded", request->level_id())};
   }
   std::vector<core::GroundRay> rays;
   if (core::Status s = FromProto(*request, limits_, &rays); !s.ok()) return ToGrpcStatus(s);

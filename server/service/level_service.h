@@ -17,7 +17,8 @@ class LevelService final : public ::footfall::v1::LevelService::Service {
   // `store` must outlive the service. `asset_root` bounds every LoadLevel path.
   LevelService(level::LevelStore* store, std::filesystem::path asset_root, const Limits& limits);
 
-  grpc::Status LoadLevel(grpc::ServerContext* context, const ::footfall::v1::LoadLevelRequest* request,
+  grpc::Status LoadLevel(grpc::ServerContext* context,
+                         const ::footfall::v1::LoadLevelRequest* request,
                          ::footfall::v1::LevelInfo* response) override;
   grpc::Status UploadLevel(grpc::ServerContext* context,
                            grpc::ServerReader<::footfall::v1::UploadLevelChunk>* reader,

@@ -1,11 +1,11 @@
 #include "server/service/placement_service.h"
 
+#include <fmt/format.h>
 #include <google/protobuf/arena.h>
 #include <spdlog/spdlog.h>
 
 #include <array>
 #include <chrono>
-#include <fmt/format.h>
 
 #include "server/service/proto_convert.h"
 #include "server/service/session.h"
@@ -221,7 +221,7 @@ class PlacementService::StreamReactor final
   std::shared_ptr<const level::Level> level_;  // snapshot for work_, held while solving
   Clock::time_point start_;
 
-  std::mutex mutex_;  // guards the flags and counters below
+  std::mutex mutex_;   // guards the flags and counters below
   bool busy_ = false;  // a frame is being solved or written
   bool has_pending_ = false;
   bool reads_done_ = false;

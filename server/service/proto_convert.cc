@@ -1,10 +1,10 @@
 #include "server/service/proto_convert.h"
 
-#include <cmath>
 #include <fmt/format.h>
-#include <limits>
 
+#include <cmath>
 #include <glm/geometric.hpp>
+#include <limits>
 
 namespace footfall::service {
 namespace {
@@ -94,14 +94,18 @@ std::string CheckCharacter(const DecodedCharacter& c, size_t index, const Limits
     return fmt::format("{}.feet has {} feet (limit {})", prefix, c.foot_count,
                        limits.max_feet_per_character);
   }
-  std::string e = CheckVec(c.input.root_position, limits.max_coordinate_m, prefix + ".root_position");
-  if (e.empty()) e = CheckQuat(c.input.root_rotation, limits.quaternion_tolerance, prefix + ".root_rotation");
-  if (e.empty()) e = CheckVec(c.input.root_velocity_mps, limits.max_speed_mps, prefix + ".root_velocity");
+  std::string e =
+      CheckVec(c.input.root_position, limits.max_coordinate_m, prefix + ".root_position");
+  if (e.empty())
+    e = CheckQuat(c.input.root_rotation, limits.quaternion_tolerance, prefix + ".root_rotation");
+  if (e.empty())
+    e = CheckVec(c.input.root_velocity_mps, limits.max_speed_mps, prefix + ".root_velocity");
   for (size_t f = 0; e.empty() && f < c.input.feet.size(); ++f) {
     const core::FootInput& foot = c.input.feet[f];
     const std::string fp = fmt::format("{}.feet[{}]", prefix, f);
     e = CheckVec(foot.ankle_position, limits.max_coordinate_m, fp + ".ankle_position");
-    if (e.empty()) e = CheckQuat(foot.ankle_rotation, limits.quaternion_tolerance, fp + ".ankle_rotation");
+    if (e.empty())
+      e = CheckQuat(foot.ankle_rotation, limits.quaternion_tolerance, fp + ".ankle_rotation");
     if (e.empty() && foot.toe_position) {
       e = CheckVec(*foot.toe_position, limits.max_coordinate_m, fp + ".toe_position");
     }
@@ -135,8 +139,8 @@ void DecodeNested(const pb::PoseFrame& frame, DecodedFrame* d) {
     dc.foot_count = static_cast<uint32_t>(c.feet_size());
     dc.input.character_id = c.character_id();
     dc.input.root_position = FromProto(c.root_position());
-    dc.input.root_rotation = c.has_root_rotation() ? FromProto(c.root_rotation())
-                                                   : glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
+    dc.input.root_rotation =
+        c.has_root_rotation() ? FromProto(c.root_rotation()) : glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
     dc.input.root_velocity_mps = FromProto(c.root_velocity());
     dc.input.time_s = frame.time_s();
     for (int f = 0; f < c.feet_size(); ++f) {
@@ -327,10 +331,9 @@ void EncodePacked(const DecodedFrame& d, pb::CorrectionFrame* out) {
     ground_height[i] = g.ground_height_m;
     slope[i] = g.slope_deg;
     step[i] = g.step_height_m;
-    ground_flags[i] = (g.grounded ? 1u : 0u) | (g.step_ahead ? 2u : 0u) |
-                      (g.step_climbable ? 4u : 0u) |
-                      (static_cast<uint32_t>(SurfaceToProto(g.surface)) << 8) |
-                      ((g.ground_layer & 0xFFu) << 16);
+    ground_flags[i] =
+        (g.grounded ? 1u : 0u) | (g.step_ahead ? 2u : 0u) | (g.step_climbable ? 4u : 0u) |
+        (static_cast<uint32_t>(SurfaceToProto(g.surface)) << 8) | ((g.ground_layer & 0xFFu) << 16);
     for (const core::FootOutput& f : o.feet) {
       float* a = feet + foot * kFootAnswerFloats;
       a[0] = f.ik_position.x;
@@ -348,8 +351,8 @@ void EncodePacked(const DecodedFrame& d, pb::CorrectionFrame* out) {
       a[12] = f.ground_normal.x;
       a[13] = f.ground_normal.y;
       a[14] = f.ground_normal.z;
-      flags[foot] = (f.grounded ? 1u : 0u) | (f.locked ? 2u : 0u) |
-                    (f.plant_predicted ? 4u : 0u) | ((f.ground_layer & 0xFFu) << 8);
+      flags[foot] = (f.grounded ? 1u : 0u) | (f.locked ? 2u : 0u) | (f.plant_predicted ? 4u : 0u) |
+                    ((f.ground_layer & 0xFFu) << 8);
       contact[foot] = f.contact_weight;
       float* pl = plant + foot * 4;
       pl[0] = f.plant_point.x;
@@ -419,9 +422,8 @@ core::Status ApplySettings(const pb::SolverSettings& p, const char* prefix,
         s->algorithm = core::Algorithm::kToes;
         break;
       default:
-        return core::InvalidArgument(
-            fmt::format("{}algorithm is {} (not a known Algorithm)", prefix,
-                        static_cast<int>(p.algorithm())));
+        return core::InvalidArgument(fmt::format("{}algorithm is {} (not a known Algorithm)",
+                                                 prefix, static_cast<int>(p.algorithm())));
     }
   }
 #define FOOTFALL_APPLY(field) \
@@ -471,8 +473,8 @@ core::Status AppendMeshChunk(const pb::MeshChunk& chunk, size_t chunk_index,
                                              name, chunk.positions_size()));
   }
   if (chunk.indices_size() % 3 != 0) {
-    return core::InvalidArgument(fmt::format("{}.indices has {} entries (not a multiple of 3)",
-                                             name, chunk.indices_size()));
+    return core::InvalidArgument(
+        fmt::format("{}.indices has {} entries (not a multiple of 3)", name, chunk.indices_size()));
   }
   for (int i = 0; i < chunk.positions_size(); ++i) {
     if (!std::isfinite(chunk.positions(i))) {
@@ -483,8 +485,9 @@ core::Status AppendMeshChunk(const pb::MeshChunk& chunk, size_t chunk_index,
   const uint32_t vertices = static_cast<uint32_t>(chunk.positions_size() / 3);
   for (int i = 0; i < chunk.indices_size(); ++i) {
     if (chunk.indices(i) >= vertices) {
-      return core::InvalidArgument(fmt::format("{}.indices[{}] is {} (beyond {} vertices in this chunk)",
-                                               name, i, chunk.indices(i), vertices));
+      return core::InvalidArgument(
+          fmt::format("{}.indices[{}] is {} (beyond {} vertices in this chunk)", name, i,
+                      chunk.indices(i), vertices));
     }
   }
   const uint32_t base = static_cast<uint32_t>(mesh->vertex_count());
@@ -554,8 +557,8 @@ core::Status DecodeFrame(const pb::PoseFrame& frame, const core::SolverSettings&
   d->packed = frame.has_packed();
   const size_t count = d->packed ? frame.packed().character_ids_size() : frame.characters_size();
   if (count > limits.max_characters_per_frame) {
-    return core::ResourceExhausted(fmt::format("frame has {} characters (limit {})", count,
-                                               limits.max_characters_per_frame));
+    return core::ResourceExhausted(
+        fmt::format("frame has {} characters (limit {})", count, limits.max_characters_per_frame));
   }
   if (d->packed) {
     core::Status s = DecodePacked(frame, d);
@@ -583,7 +586,8 @@ core::Status DecodeFrame(const pb::PoseFrame& frame, const core::SolverSettings&
   }
   // Rotations within tolerance are renormalized so the solver sees unit quaternions.
   for (core::FootInput& foot : d->feet) foot.ankle_rotation = Normalized(foot.ankle_rotation);
-  for (DecodedCharacter& c : d->characters) c.input.root_rotation = Normalized(c.input.root_rotation);
+  for (DecodedCharacter& c : d->characters)
+    c.input.root_rotation = Normalized(c.input.root_rotation);
   d->outputs.resize(d->characters.size());
   return core::Status::Ok();
 }

@@ -43,8 +43,7 @@ core::Status ApplySettings(const pb::SolverSettings& proto, const char* prefix,
 // Appends one UploadLevel chunk to `mesh` as its own group (explicit layer when set). Refuses
 // (INVALID_ARGUMENT) "chunks[3].indices[12] is 912 (beyond 880 vertices in this chunk)",
 // non-finite positions, a layer beyond 31, arrays not a multiple of 3.
-core::Status AppendMeshChunk(const pb::MeshChunk& chunk, size_t chunk_index,
-                             level::MeshData* mesh);
+core::Status AppendMeshChunk(const pb::MeshChunk& chunk, size_t chunk_index, level::MeshData* mesh);
 
 // Rays of a RaycastRequest (direction normalized here; zero direction = a ray that misses).
 core::Status FromProto(const pb::RaycastRequest& request, const Limits& limits,

@@ -1,11 +1,11 @@
 #include "server/service/server.h"
 
+#include <fmt/format.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <fmt/format.h>
 #include <thread>
 
 #include "server/level/demo_level.h"
@@ -47,8 +47,7 @@ core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
     auto mesh = level::LoadLevelFile(*path, relative, load_limits);
     if (!mesh.ok()) return mesh.status();
     const double parse_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-            .count();
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     auto info = s->store_->Commit(id, *mesh, {}, relative, parse_ms);
     if (!info.ok()) return info.status();
     spdlog::info("level {} loaded from {}: {} triangles in {:.1f} ms", id, relative,

@@ -8,7 +8,8 @@ namespace footfall::service {
 
 WorkerPool::WorkerPool(size_t threads) {
   threads_.reserve(std::max<size_t>(threads, 1));
-  for (size_t i = 0; i < std::max<size_t>(threads, 1); ++i) threads_.emplace_back([this] { Run(); });
+  for (size_t i = 0; i < std::max<size_t>(threads, 1); ++i)
+    threads_.emplace_back([this] { Run(); });
 }
 
 WorkerPool::~WorkerPool() {

@@ -17,9 +17,9 @@ using ::testing::HasSubstr;
 
 // A square floor at height `y_m`, as OBJ text.
 std::string FloorObj(float y_m, const std::string& name = "floor") {
-  return "o " + name + "\n" + "v -10 " + std::to_string(y_m) + " -10\nv 10 " +
-         std::to_string(y_m) + " -10\nv 10 " + std::to_string(y_m) + " 10\nv -10 " +
-         std::to_string(y_m) + " 10\nf 1 2 3 4\n";
+  return "o " + name + "\n" + "v -10 " + std::to_string(y_m) + " -10\nv 10 " + std::to_string(y_m) +
+         " -10\nv 10 " + std::to_string(y_m) + " 10\nv -10 " + std::to_string(y_m) +
+         " 10\nf 1 2 3 4\n";
 }
 
 class LevelServiceTest : public ServerTest {};
@@ -79,8 +79,7 @@ struct MalformedCase {
   std::string message_part;  // besides the file name
 };
 
-class MalformedFileTest : public ServerTest,
-                          public ::testing::WithParamInterface<MalformedCase> {};
+class MalformedFileTest : public ServerTest, public ::testing::WithParamInterface<MalformedCase> {};
 
 std::string Glb(uint32_t claimed_length) {
   std::string bytes(12, '\0');
@@ -121,7 +120,10 @@ INSTANTIATE_TEST_SUITE_P(
         MalformedCase{"NanVertex", "nan.obj", "v 0 0 0\nv nan 0 0\nv 1 0 1\nf 1 2 3\n", ":2:"},
         MalformedCase{"InfVertex", "inf.obj", "v 0 0 0\nv 1 inf 0\nv 1 0 1\nf 1 2 3\n", ":2:"},
         MalformedCase{"EmptyObj", "empty.obj", "", "no triangles"},
-        MalformedCase{"BinaryGarbage", "garbage.obj", std::string("\x7f\x45\x4c\x46\x02\x01\x01\0\0\0\xff\xfe", 12) + std::string(200, '\x01'), ":1:"},
+        MalformedCase{"BinaryGarbage", "garbage.obj",
+                      std::string("\x7f\x45\x4c\x46\x02\x01\x01\0\0\0\xff\xfe", 12) +
+                          std::string(200, '\x01'),
+                      ":1:"},
         MalformedCase{"GlbClaimingTwoGigabytes", "huge.glb", Glb(0x80000000u), "huge.glb"},
         MalformedCase{"GltfAccessorBeyondBuffer", "accessor.gltf",
                       R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"scene":0,
@@ -137,9 +139,9 @@ TEST_F(LevelServiceTest, PathsThatLeaveTheAssetRootAreDenied) {
   TempDir outside;
   outside.Write("secret.obj", FloorObj(0));
   std::filesystem::create_symlink(outside.path() / "secret.obj", assets_.path() / "link.obj");
-  for (const std::string& path : {std::string("../secret.obj"), std::string("a/../../x.obj"),
-                                 (outside.path() / "secret.obj").string(),
-                                 std::string("link.obj")}) {
+  for (const std::string& path :
+       {std::string("../secret.obj"), std::string("a/../../x.obj"),
+        (outside.path() / "secret.obj").string(), std::string("link.obj")}) {
     pb::LevelInfo info;
     grpc::Status status = Load("x", path, &info);
     EXPECT_EQ(status.error_code(), grpc::StatusCode::PERMISSION_DENIED) << path;
@@ -163,8 +165,9 @@ TEST_F(LevelServiceTest, UnknownFilesAndLevelsAreNotFound) {
 
 TEST_F(LevelServiceTest, LayerRulesAtLoadTimeSplitAFileIntoLayers) {
   // Two stacked floors: "ramp" at 1 m above "steps_a" at 0.5 m.
-  assets_.Write("two.obj", FloorObj(0.5f, "steps_a") + "o ramp\nv -10 1 -10\nv 10 1 -10\n"
-                                                        "v 10 1 10\nv -10 1 10\nf 5 6 7 8\n");
+  assets_.Write("two.obj", FloorObj(0.5f, "steps_a") +
+                               "o ramp\nv -10 1 -10\nv 10 1 -10\n"
+                               "v 10 1 10\nv -10 1 10\nf 5 6 7 8\n");
   grpc::ClientContext context;
   SetDeadline(&context);
   pb::LoadLevelRequest request;
@@ -284,9 +287,9 @@ TEST_F(LevelServiceTest, BadUploadChunksAreNamedAndNothingIsCommitted) {
     pb::UploadLevelChunk chunk;
     std::string message;
   };
-  for (const Case& c : {Case{bad_index, "chunks[1].indices[4] is 99"},
-                        Case{nan, "chunks[1].positions[7] is NaN"},
-                        Case{bad_layer, "chunks[1].layer is 40"}}) {
+  for (const Case& c :
+       {Case{bad_index, "chunks[1].indices[4] is 99"}, Case{nan, "chunks[1].positions[7] is NaN"},
+        Case{bad_layer, "chunks[1].layer is 40"}}) {
     pb::LevelInfo info;
     grpc::Status status = Upload(levels_.get(), "bad", {GridChunk(1, 0, 0, 1, 0), c.chunk}, &info);
     EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);

@@ -50,7 +50,8 @@ class CorrectTest : public ServerTest {
     pb::PoseFrame frame;
     frame.set_level_id(level);
     frame.set_frame_id(7);
-    for (int i = 0; i < characters; ++i) *frame.add_characters() = Standing(i + 1, i * 0.5f, 0.6f, 0);
+    for (int i = 0; i < characters; ++i)
+      *frame.add_characters() = Standing(i + 1, i * 0.5f, 0.6f, 0);
     return frame;
   }
 };
@@ -183,25 +184,19 @@ INSTANTIATE_TEST_SUITE_P(
                          },
                          "characters[1].feet[1].ankle_position.y is NaN"},
         BadCharacterCase{"InfRoot",
-                         [](pb::CharacterPose* c) {
-                           c->mutable_root_position()->set_x(INFINITY);
-                         },
+                         [](pb::CharacterPose* c) { c->mutable_root_position()->set_x(INFINITY); },
                          "characters[1].root_position.x is +Inf"},
-        BadCharacterCase{"NonUnitQuaternion",
-                         [](pb::CharacterPose* c) {
-                           c->mutable_feet(0)->mutable_ankle_rotation()->set_w(2.0f);
-                         },
-                         "characters[1].feet[0].ankle_rotation is not a unit quaternion"},
+        BadCharacterCase{
+            "NonUnitQuaternion",
+            [](pb::CharacterPose* c) { c->mutable_feet(0)->mutable_ankle_rotation()->set_w(2.0f); },
+            "characters[1].feet[0].ankle_rotation is not a unit quaternion"},
         BadCharacterCase{"MissingRotation",
-                         [](pb::CharacterPose* c) {
-                           c->mutable_feet(0)->clear_ankle_rotation();
-                         },
+                         [](pb::CharacterPose* c) { c->mutable_feet(0)->clear_ankle_rotation(); },
                          "characters[1].feet[0].ankle_rotation is not a unit quaternion"},
-        BadCharacterCase{"AbsurdCoordinate",
-                         [](pb::CharacterPose* c) {
-                           c->mutable_feet(0)->mutable_toe_position()->set_z(1e9f);
-                         },
-                         "characters[1].feet[0].toe_position.z is 1000000000 (beyond the limit"},
+        BadCharacterCase{
+            "AbsurdCoordinate",
+            [](pb::CharacterPose* c) { c->mutable_feet(0)->mutable_toe_position()->set_z(1e9f); },
+            "characters[1].feet[0].toe_position.z is 1000000000 (beyond the limit"},
         BadCharacterCase{"ContactWeightOutOfRange",
                          [](pb::CharacterPose* c) { c->mutable_feet(0)->set_contact_weight(1.5f); },
                          "characters[1].feet[0].contact_weight is 1.5"},
@@ -210,11 +205,10 @@ INSTANTIATE_TEST_SUITE_P(
                            for (int i = 0; i < 20; ++i) *c->add_feet() = c->feet(0);
                          },
                          "characters[1].feet has 22 feet (limit 16)"},
-        BadCharacterCase{"BadOverrideSettings",
-                         [](pb::CharacterPose* c) {
-                           c->mutable_settings()->set_foot_height_m(-1.0f);
-                         },
-                         "characters[1].settings.foot_height_m"}),
+        BadCharacterCase{
+            "BadOverrideSettings",
+            [](pb::CharacterPose* c) { c->mutable_settings()->set_foot_height_m(-1.0f); },
+            "characters[1].settings.foot_height_m"}),
     [](const ::testing::TestParamInfo<BadCharacterCase>& info) { return info.param.label; });
 
 TEST_F(CorrectTest, AnUnknownLevelIsNotFound) {

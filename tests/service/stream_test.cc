@@ -40,7 +40,8 @@ class StreamTest : public ServerTest {
  protected:
   void SetUp() override {
     ServerTest::SetUp();
-    assets_.Write("floor.obj", "v -20 0.5 -20\nv 20 0.5 -20\nv 20 0.5 20\nv -20 0.5 20\nf 1 2 3 4\n");
+    assets_.Write("floor.obj",
+                  "v -20 0.5 -20\nv 20 0.5 -20\nv 20 0.5 20\nv -20 0.5 20\nf 1 2 3 4\n");
     pb::LevelInfo info;
     ASSERT_TRUE(Load("floor", "floor.obj", &info).ok());
   }
@@ -90,8 +91,8 @@ TEST_F(StreamTest, AClientThatSendsFasterThanItReadsGetsTheNewestFramesAndASkipC
   }
   writer.join();
   EXPECT_TRUE(stream->Finish().ok());
-  EXPECT_EQ(last, kFrames);                 // the newest frame is always answered
-  EXPECT_EQ(answered + skipped, kFrames);   // every frame is answered or counted as skipped
+  EXPECT_EQ(last, kFrames);                // the newest frame is always answered
+  EXPECT_EQ(answered + skipped, kFrames);  // every frame is answered or counted as skipped
   EXPECT_GT(skipped, 0u);
 }
 
@@ -112,7 +113,8 @@ TEST_F(StreamTest, ABadFrameIsAnsweredWithItsErrorAndTheStreamGoesOn) {
   ASSERT_TRUE(stream->Write(bad_character));
   ASSERT_TRUE(stream->Read(&answer));
   EXPECT_TRUE(answer.error().empty());
-  EXPECT_THAT(answer.characters(1).error(), HasSubstr("characters[1].feet[0].ankle_position.x is NaN"));
+  EXPECT_THAT(answer.characters(1).error(),
+              HasSubstr("characters[1].feet[0].ankle_position.x is NaN"));
   EXPECT_EQ(answer.characters(0).feet_size(), 2);
   ASSERT_TRUE(stream->Write(bad_settings));
   ASSERT_TRUE(stream->Read(&answer));
@@ -133,7 +135,8 @@ TEST_F(StreamTest, ALevelReplacedMidStreamIsPickedUpAtTheNextFrame) {
   ASSERT_TRUE(stream->Write(WalkFrame("floor", 1, 1)));
   ASSERT_TRUE(stream->Read(&answer));
   EXPECT_EQ(answer.level_version(), 1u);
-  assets_.Write("floor.obj", "v -20 0.45 -20\nv 20 0.45 -20\nv 20 0.45 20\nv -20 0.45 20\nf 1 2 3 4\n");
+  assets_.Write("floor.obj",
+                "v -20 0.45 -20\nv 20 0.45 -20\nv 20 0.45 20\nv -20 0.45 20\nf 1 2 3 4\n");
   pb::LevelInfo info;
   ASSERT_TRUE(Load("floor", "floor.obj", &info).ok());
   ASSERT_TRUE(stream->Write(WalkFrame("floor", 2, 1)));
