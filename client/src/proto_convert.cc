@@ -253,18 +253,38 @@ Status DecodePacked(const pb::PackedCorrections& p, const Frame& f,
 
 }  // namespace
 
-#define FOOTFALL_SETTINGS_FIELDS(X)                                                         \
-  X(foot_height_m)                                                                          \
-  X(toe_height_m)                                                                           \
-  X(ray_start_above_m)                                                                      \
-  X(ray_length_below_m)                                                                     \
-  X(ik_layer_mask) X(foot_lock) X(body_layer_mask) X(probe_count) X(probe_heel_offset_m)    \
-      X(probe_ball_offset_m) X(probe_side_offset_m) X(max_foot_angle_deg) X(smoothing_hz)   \
-          X(lock_release_distance_m) X(lock_blend_time_s) X(pelvis) X(pelvis_max_offset_m)  \
-              X(pelvis_max_speed_mps) X(step_min_height_m) X(step_max_height_m)             \
-                  X(plant_prediction) X(contact_height_m) X(contact_release_height_m)       \
-                      X(contact_speed_mps) X(contact_release_speed_mps) X(capsule_radius_m) \
-                          X(step_look_ahead_s) X(leg_length_m)
+// The optional fields of SolverSettings, one per line (clang-format does not settle on it).
+// clang-format off
+#define FOOTFALL_SETTINGS_FIELDS(X) \
+  X(foot_height_m) \
+  X(toe_height_m) \
+  X(ray_start_above_m) \
+  X(ray_length_below_m) \
+  X(ik_layer_mask) \
+  X(foot_lock) \
+  X(body_layer_mask) \
+  X(probe_count) \
+  X(probe_heel_offset_m) \
+  X(probe_ball_offset_m) \
+  X(probe_side_offset_m) \
+  X(max_foot_angle_deg) \
+  X(smoothing_hz) \
+  X(lock_release_distance_m) \
+  X(lock_blend_time_s) \
+  X(pelvis) \
+  X(pelvis_max_offset_m) \
+  X(pelvis_max_speed_mps) \
+  X(step_min_height_m) \
+  X(step_max_height_m) \
+  X(plant_prediction) \
+  X(contact_height_m) \
+  X(contact_release_height_m) \
+  X(contact_speed_mps) \
+  X(contact_release_speed_mps) \
+  X(capsule_radius_m) \
+  X(step_look_ahead_s) \
+  X(leg_length_m)
+// clang-format on
 
 void ToProto(const SolverSettings& s, pb::SolverSettings* out) {
   out->Clear();
