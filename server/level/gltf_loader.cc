@@ -71,37 +71,6 @@ bool IsImageFileName(const fs::path& path) {
   return std::find(kImageExtensions.begin(), kImageExtensions.end(), ext) != kImageExtensions.end();
 }
 
-// Reads all of `path` into `out`. NOT_FOUND when absent, RESOURCE_EXHAUSTED over `max_bytes`.
-template <typename Bytes>
-core::Status ReadWholeFile(const fs::path& path, const std::string& display_name,
-                           uint64_t max_bytes, Bytes* out) {
-  std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (ec || !fs::exists(status)) return core::NotFound(display_name + ": file not found");
-  if (!fs::is_regular_file(status)) {
-    return core::InvalidArgument(display_name + ": not a regular file");
-  }
-  const uintmax_t size = fs::file_size(path, ec);
-  if (ec) return core::InvalidArgument(display_name + ": cannot read its size: " + ec.message());
-  if (size > max_bytes) {
-    return core::ResourceExhausted(display_name + ": " + std::to_string(size) +
-                                   " bytes is over the limit of " + std::to_string(max_bytes) +
-                                   " bytes");
-  }
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
-                                                       &std::fclose);
-  if (!file) {
-    return core::InvalidArgument(display_name + ": cannot open: " + std::strerror(errno));
-  }
-  out->resize(static_cast<size_t>(size));
-  const size_t read = size == 0 ? 0 : std::fread(out->data(), 1, out->size(), file.get());
-  if (std::ferror(file.get())) {
-    return core::InvalidArgument(display_name + ": read error: " + std::strerror(errno));
-  }
-  out->resize(read);
-  return core::Status::Ok();
-}
-
 // The 12-byte GLB header and every chunk header, against the real size, before tinygltf sees the
 // bytes: a length field that claims more than the file holds is refused, never allocated.
 core::Status ValidateGlb(const std::string& bytes, const std::string& name) {
@@ -174,7 +143,7 @@ bool ReadExternalFile(std::vector<unsigned char>* out, std::string* err,
     *err = "refused";
     return false;
   }
-  const core::Status status = ReadWholeFile(filepath, filepath, files->max_file_bytes, out);
+  const core::Status status = ReadFileBytes(filepath, filepath, files->max_file_bytes, out);
   if (!status.ok()) {
     files->over_limit |= status.code() == core::StatusCode::kResourceExhausted;
     files->refusal = status.message();
@@ -679,7 +648,7 @@ class GltfGeometry {
 core::StatusOr<tinygltf::Model> ParseModel(const fs::path& path, const std::string& name,
                                            const LoadLimits& limits) {
   std::string bytes;
-  if (core::Status s = ReadWholeFile(path, name, limits.max_file_bytes, &bytes); !s.ok()) {
+  if (core::Status s = ReadFileBytes(path, name, limits.max_file_bytes, &bytes); !s.ok()) {
     return s;
   }
   if (bytes.size() > std::numeric_limits<uint32_t>::max()) {

@@ -56,33 +56,11 @@ std::string Lower(std::string s) {
   return s;
 }
 
-// The whole file as text. NOT_FOUND when absent, RESOURCE_EXHAUSTED over `max_bytes`.
+// The whole file as text (ReadFileBytes into a string).
 core::StatusOr<std::string> ReadText(const fs::path& path, const std::string& display_name,
                                      uint64_t max_bytes) {
-  std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (ec || !fs::exists(status)) return core::NotFound(display_name + ": file not found");
-  if (!fs::is_regular_file(status)) {
-    return core::InvalidArgument(display_name + ": not a regular file");
-  }
-  const uintmax_t size = fs::file_size(path, ec);
-  if (ec) return core::InvalidArgument(display_name + ": cannot read its size: " + ec.message());
-  if (size > max_bytes) {
-    return core::ResourceExhausted(display_name + ": " + std::to_string(size) +
-                                   " bytes is over the limit of " + std::to_string(max_bytes) +
-                                   " bytes");
-  }
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
-                                                       &std::fclose);
-  if (!file) {
-    return core::InvalidArgument(display_name + ": cannot open: " + std::strerror(errno));
-  }
-  std::string text(static_cast<size_t>(size), '\0');
-  const size_t read = size == 0 ? 0 : std::fread(text.data(), 1, text.size(), file.get());
-  if (std::ferror(file.get())) {
-    return core::InvalidArgument(display_name + ": read error: " + std::strerror(errno));
-  }
-  text.resize(read);
+  std::string text;
+  if (core::Status s = ReadFileBytes(path, display_name, max_bytes, &text); !s.ok()) return s;
   return text;
 }
 
