@@ -15,18 +15,22 @@ struct FootState {
   bool initialized = false;  // false: the next frame snaps (no history)
   // Foot lock (foot_lock.h).
   bool locked = false;
-  glm::vec3 lock_position{0.0f};  // pinned ik target
-  glm::quat lock_rotation{1.0f, 0, 0, 0};
-  glm::vec3 lock_animated_ankle{0.0f};  // animated ankle when the lock was taken
-  float release_blend = 0.0f;           // [0, 1] 1 = fully on the released pin
-  glm::vec3 release_position{0.0f};     // the pin being blended out of
+  glm::vec3 lock_position{0.0f};            // pinned reference-joint target (ankle or toe base)
+  glm::quat lock_rotation{1.0f, 0, 0, 0};   // pinned ground rotation (no heel lift)
+  glm::vec3 lock_animated_reference{0.0f};  // animated reference joint when the lock was taken
+  float release_blend = 0.0f;               // [0, 1] 1 = fully on the released pin
+  glm::vec3 release_position{0.0f};         // the pin being blended out of
   glm::quat release_rotation{1.0f, 0, 0, 0};
-  bool lock_armed = true;  // a new lock may be taken (re-armed at lift-off)
-  // Smoothing (smoothing.h). The smoothed output is goal + residual; the residual absorbs every
-  // jump of the goal that the animation did not make and decays as a critically damped spring.
-  glm::vec3 smoothed_position{0.0f};              // last output ik position
+  bool lock_armed = true;       // a new lock may be taken (re-armed at lift-off)
+  bool drift_released = false;  // the last release was by drift, within a stance
+  float still_time_s = 0.0f;    // since a drift release: how long the animated foot was still
+  // Smoothing (smoothing.h), of the reference joint's target and the ground rotation (the
+  // animation's heel lift is composed on after it). The smoothed output is goal + residual; the
+  // residual absorbs every jump of the goal that the animation did not make and decays as a
+  // critically damped spring.
+  glm::vec3 smoothed_position{0.0f};              // last output reference-joint target
   glm::vec3 smoothed_velocity_mps{0.0f};          // rate of the position residual (output - goal)
-  glm::quat smoothed_rotation{1.0f, 0, 0, 0};     // last output ik rotation
+  glm::quat smoothed_rotation{1.0f, 0, 0, 0};     // last output ground rotation
   glm::vec3 smoothed_angular_velocity_rps{0.0f};  // rate of the rotation residual, rad/s
   glm::vec3 goal_position{0.0f};                  // last unsmoothed goal (pin, blend or live)
   glm::quat goal_rotation{1.0f, 0, 0, 0};
@@ -35,6 +39,7 @@ struct FootState {
   float weight_goal = 0.0f;            // last unsmoothed value it follows
   // Animation history (speed for derived contact, vertical speed for plant prediction).
   glm::vec3 previous_ankle{0.0f};              // animated ankle of the last frame
+  glm::vec3 previous_reference{0.0f};          // animated reference joint of the last frame
   glm::quat previous_rotation{1.0f, 0, 0, 0};  // animated ankle rotation of the last frame
 };
 

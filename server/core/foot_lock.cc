@@ -9,15 +9,28 @@ namespace footfall::core {
 
 FootLockResult StepFootLock(const SolverSettings& settings, const FootLockInput& input,
                             FootState* state) {
-  if (input.contact < kUnlockContact) state->lock_armed = true;
+  if (input.contact < kUnlockContact) {
+    state->lock_armed = true;
+    state->drift_released = false;
+  } else if (state->drift_released && !state->locked) {
+    const bool still =
+        input.reference_speed_mps >= 0.0f && input.reference_speed_mps < settings.contact_speed_mps;
+    state->still_time_s = still ? state->still_time_s + std::max(0.0f, input.dt_s) : 0.0f;
+    if (state->still_time_s >= kRelockStillTime_s) {
+      state->lock_armed = true;
+      state->drift_released = false;
+    }
+  }
 
   bool released_now = false;
   if (state->locked) {
-    const glm::vec3 drift = input.animated_ankle - state->lock_animated_ankle;
+    const glm::vec3 drift = input.animated_reference - state->lock_animated_reference;
     const float horizontal_drift = glm::length(glm::vec3(drift.x, 0.0f, drift.z));
-    if (!settings.foot_lock || input.contact < kUnlockContact ||
-        horizontal_drift > settings.lock_release_distance_m) {
+    const bool lifted = input.contact < kUnlockContact;
+    if (!settings.foot_lock || lifted || horizontal_drift > settings.lock_release_distance_m) {
       state->locked = false;
+      state->drift_released = settings.foot_lock && !lifted;
+      state->still_time_s = 0.0f;
       state->release_position = state->lock_position;
       state->release_rotation = state->lock_rotation;
       state->release_blend = 1.0f;
@@ -55,9 +68,10 @@ FootLockResult StepFootLock(const SolverSettings& settings, const FootLockInput&
     state->lock_armed = false;
     state->lock_position = result.goal_position;
     state->lock_rotation = result.goal_rotation;
-    state->lock_animated_ankle = input.animated_ankle;
+    state->lock_animated_reference = input.animated_reference;
     state->release_blend = 0.0f;
     result.pin_fraction = 1.0f;
+    result.taken = true;
   }
   result.locked = state->locked;
   return result;

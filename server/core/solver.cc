@@ -89,24 +89,56 @@ struct FootWork {
   glm::vec3 flat_lateral{1.0f, 0, 0};  // the foot's local +X, flattened
   bool history = false;                // a previous frame of this foot exists (dt > 0)
   float vertical_speed_mps = 0.0f;     // animated ankle, with history
-  // Live (unlocked, unsmoothed) solution.
-  glm::vec3 live_position{0.0f};
-  glm::quat live_rotation{1.0f, 0, 0, 0};
-  float sole_height_m = 0.0f;  // animated sole above the support plane
+  float sole_height_m = 0.0f;          // animated sole above the support plane
   bool contact_given = false;
   float contact = 0.0f;
-  // Goal after locking.
+  // Goal after locking (unsmoothed): the reference joint's target and the ground rotation, the
+  // animation's heel lift composed on top, and the ankle target they give.
+  glm::vec3 goal_reference{0.0f};
+  glm::quat goal_ground_rotation{1.0f, 0, 0, 0};
+  glm::quat heel_lift{1.0f, 0, 0, 0};
   glm::vec3 goal_position{0.0f};
-  glm::quat goal_rotation{1.0f, 0, 0, 0};
+  // The plane fitted under the foot this frame (grounded feet only).
+  bool has_ground_plane = false;
+  glm::vec3 ground_point{0.0f};
+  glm::vec3 ground_normal{0.0f, 1.0f, 0.0f};
   float pin_fraction = 0.0f;   // 1 pinned .. 0 live
   float ground_factor = 0.0f;  // grounded, or held by a pin
   float base_weight = 0.0f;    // contact * ground_factor (before the reach taper)
   bool locked = false;
-  int plant_ray = -1;  // index in the plant batch
+  bool lock_taken = false;  // this frame
+  int plant_ray = -1;       // index in the plant batch
   float plant_time_s = 0.0f;
 };
 
 glm::vec3 Horizontal(const glm::vec3& v) { return {v.x, 0.0f, v.z}; }
+
+// The ankle target for a reference-joint target and a final foot rotation: the ankle itself for
+// the ankle algorithm; for toes the toe base target carries the ankle by the animated
+// ankle-to-toe vector turned by the correction (seed III-C).
+glm::vec3 AnkleFromReference(const FootWork& w, const FootInput& foot, const glm::vec3& reference,
+                             const glm::quat& rotation) {
+  if (!w.toes) return reference;
+  const glm::quat delta = rotation * glm::inverse(foot.ankle_rotation);
+  return reference - delta * (*foot.toe_position - foot.ankle_position);
+}
+
+// The ankle target for a reference-joint target, the ground rotation and the animation's heel
+// lift (FootWork). A rigid sole whose heel the animation lifts rolls over the front end of its
+// footprint (probe_ball_offset_m ahead of the ankle, on the sole): that point stays where the
+// flat foot put it, on the ground, and the ankle rises about it. Without a lift, or with no
+// ground under the foot (the animation's own rotation), the ankle of AnkleFromReference.
+glm::vec3 AnkleTarget(const FootWork& w, const FootInput& foot, const SolverSettings& settings,
+                      const glm::vec3& reference, const glm::quat& ground_rotation,
+                      const glm::quat& rotation) {
+  if (!w.has_ground_plane || w.heel_lift.w >= 1.0f) {
+    return AnkleFromReference(w, foot, reference, rotation);
+  }
+  const glm::vec3 front_local(0.0f, -settings.foot_height_m, settings.probe_ball_offset_m);
+  const glm::vec3 flat_ankle = AnkleFromReference(w, foot, reference, ground_rotation);
+  const glm::vec3 front = flat_ankle + ground_rotation * front_local;
+  return front - rotation * front_local;
+}
 
 GroundRay DownRay(const glm::vec3& at, float top_y, float length_m, uint32_t mask) {
   GroundRay ray;
@@ -394,24 +426,34 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     const bool grounded =
         support.found && (layout.has_reference_ray ? foot_hits[0].hit : support.hit_count >= 2);
     o.grounded = grounded;
+    // The animation's heel lift (toes algorithm only; the ankle algorithm pivots about the ankle,
+    // where lifting the heel would sink the toes): the animated foot's toes-down pitch from the
+    // horizontal, about the foot's local +X. It is added on top of the ground rotation, so that
+    // at toe-off the foot rolls over its planted toe base as the animation does instead of being
+    // held flat (which pulls the ankle back and down, out of the leg's reach).
+    glm::quat heel_lift(1.0f, 0, 0, 0);
+    if (w.toes) {
+      const float forward_y = (foot.ankle_rotation * kFootForwardLocal).y;
+      const float pitch_down = std::asin(std::clamp(-forward_y, -1.0f, 1.0f));
+      if (pitch_down > 0.0f) heel_lift = glm::angleAxis(pitch_down, kFootLateralLocal);
+    }
+    // Live (unlocked) solution, for the reference joint: its target and the ground rotation.
+    glm::vec3 live_reference;
+    glm::quat live_ground_rotation;
     if (grounded) {
       const glm::vec3 up = ClampTilt(support.normal, cos_max_tilt, sin_max_tilt);
-      const glm::quat rotation = GroundAlignedRotation(up, w.flat_forward);
-      if (w.toes) {
-        const glm::vec3 toe_target = support.point + up * settings.toe_height_m;
-        const glm::quat delta = rotation * glm::inverse(foot.ankle_rotation);
-        w.live_position = toe_target - delta * (*foot.toe_position - foot.ankle_position);
-      } else {
-        w.live_position = support.point + up * settings.foot_height_m;
-      }
-      w.live_rotation = rotation;
+      live_ground_rotation = GroundAlignedRotation(up, w.flat_forward);
+      live_reference = support.point + up * w.joint_height_m;
+      w.has_ground_plane = true;
+      w.ground_point = support.point;
+      w.ground_normal = support.normal;
       w.sole_height_m = w.animated_sole_y - support.point.y;
       o.ground_point = support.point;
       o.ground_normal = support.normal;
       o.ground_layer = support.layer;
     } else {
-      w.live_position = foot.ankle_position;
-      w.live_rotation = foot.ankle_rotation;
+      live_reference = w.reference;
+      live_ground_rotation = foot.ankle_rotation * glm::inverse(heel_lift);  // + lift = animated
       w.sole_height_m = std::numeric_limits<float>::infinity();
       o.ground_point = w.reference - kUp * w.joint_height_m;
       o.ground_normal = kUp;
@@ -423,10 +465,12 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     // root's vertical speed stands in for it (a jumping or falling character's feet move with
     // it, while its horizontal speed says nothing: a planted foot is still as the body passes).
     float speed = std::abs(input.root_velocity_mps.y);
+    float reference_speed = -1.0f;
     if (w.history) {
       const glm::vec3 motion = foot.ankle_position - fs->previous_ankle;
       speed = glm::length(motion) / dt;
       w.vertical_speed_mps = motion.y / dt;
+      reference_speed = glm::length(w.reference - fs->previous_reference) / dt;
     }
     if (foot.contact_weight.has_value()) {
       w.contact_given = true;
@@ -436,23 +480,30 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     }
     o.contact_weight = w.contact;
 
+    glm::vec3 goal_reference = live_reference;
+    glm::quat goal_ground_rotation = live_ground_rotation;
     if (fs != nullptr) {
       FootLockInput lock_input;
       lock_input.grounded = grounded;
       lock_input.contact = w.contact;
-      lock_input.animated_ankle = foot.ankle_position;
-      lock_input.live_position = w.live_position;
-      lock_input.live_rotation = w.live_rotation;
+      lock_input.animated_reference = w.reference;
+      lock_input.reference_speed_mps = reference_speed;
+      lock_input.live_position = live_reference;
+      lock_input.live_rotation = live_ground_rotation;
       lock_input.dt_s = w.history ? dt : 0.0f;
       const FootLockResult lock = StepFootLock(settings, lock_input, fs);
-      w.goal_position = lock.goal_position;
-      w.goal_rotation = lock.goal_rotation;
+      goal_reference = lock.goal_position;
+      goal_ground_rotation = lock.goal_rotation;
       w.pin_fraction = lock.pin_fraction;
       w.locked = lock.locked;
-    } else {
-      w.goal_position = w.live_position;
-      w.goal_rotation = w.live_rotation;
+      w.lock_taken = lock.taken;
     }
+    w.heel_lift = heel_lift;
+    w.goal_reference = goal_reference;
+    w.goal_ground_rotation = goal_ground_rotation;
+    const glm::quat goal_rotation = glm::normalize(goal_ground_rotation * heel_lift);
+    w.goal_position =
+        AnkleTarget(w, foot, settings, goal_reference, goal_ground_rotation, goal_rotation);
     w.ground_factor = w.pin_fraction + (1.0f - w.pin_fraction) * (grounded ? 1.0f : 0.0f);
     w.base_weight = w.contact * w.ground_factor;
   }
@@ -492,8 +543,11 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     FootOutput& o = out->feet[i];
     FootState* fs = state != nullptr ? &state->feet[i] : nullptr;
 
-    glm::vec3 position = w.goal_position;
-    glm::quat rotation = w.goal_rotation;
+    // Smoothing works on the reference joint's target and the ground rotation (what jumps when
+    // the ground or a pin changes); the animation's heel lift is composed on afterwards, so that
+    // a toe-off is never lagged or rate-limited.
+    glm::vec3 reference = w.goal_reference;
+    glm::quat ground_rotation = w.goal_ground_rotation;
     glm::vec3 position_rate(0.0f), rotation_rate(0.0f);
     const bool smooth_foot = smoothing && w.history;
     if (smooth_foot) {
@@ -501,8 +555,8 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
       // the output and the previous goal alike. What remains of the goal's change is a jump the
       // animation did not make (new ground, a lock, a release): the follower chases it.
       const float carry = 1.0f - w.pin_fraction;
-      const glm::vec3 carried = carry * Horizontal(foot.ankle_position - fs->previous_ankle);
-      const glm::vec3 goal_step = w.goal_position - (fs->goal_position + carried);
+      const glm::vec3 carried = carry * Horizontal(w.reference - fs->previous_reference);
+      const glm::vec3 goal_step = w.goal_reference - (fs->goal_position + carried);
       const glm::vec3 residual_before = fs->smoothed_position - fs->goal_position;
       glm::vec3 residual = residual_before;
       position_rate = fs->smoothed_velocity_mps;
@@ -519,8 +573,13 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
           position_rate = limited / dt;
         }
       }
-      position = w.goal_position + residual;
-
+      // Never under the goal: the goal stands on the ground (or is the animation), so a lagging
+      // output below it is a foot in the ground. Rising out of it is never smoothed or limited.
+      if (residual.y < 0.0f) {
+        residual.y = 0.0f;
+        position_rate.y = std::max(position_rate.y, 0.0f);
+      }
+      reference = w.goal_reference + residual;
       // Turn of the animated heading about +Y since the last frame, radians.
       const glm::vec3 previous_forward = FlatForward(fs->previous_rotation, w.flat_forward);
       const float turn = std::atan2(glm::cross(previous_forward, w.flat_forward).y,
@@ -530,11 +589,25 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
       const glm::quat goal_carried = carry_turn * fs->goal_rotation;
       glm::vec3 rotation_residual =
           RotationVector(carry_turn * fs->smoothed_rotation * glm::inverse(goal_carried));
-      const glm::vec3 rotation_step = RotationVector(w.goal_rotation * glm::inverse(goal_carried));
+      const glm::vec3 rotation_step =
+          RotationVector(w.goal_ground_rotation * glm::inverse(goal_carried));
       rotation_rate = fs->smoothed_angular_velocity_rps;
       FollowLinearGoal(rotation_residual, rotation_rate, rotation_step, spring);
-      rotation = glm::normalize(QuatFromRotationVector(rotation_residual) * w.goal_rotation);
+      ground_rotation =
+          glm::normalize(QuatFromRotationVector(rotation_residual) * w.goal_ground_rotation);
+      if (w.lock_taken) {
+        // A foot that plants stops where it is: the pin moves to the smoothed output
+        // (horizontally, and its rotation), so a residual left from the swing does not slide or
+        // turn the planted foot to the goal. The height still settles onto the ground.
+        fs->lock_position.x = w.goal_reference.x = reference.x;
+        fs->lock_position.z = w.goal_reference.z = reference.z;
+        position_rate.x = position_rate.z = 0.0f;
+        fs->lock_rotation = w.goal_ground_rotation = ground_rotation;
+        rotation_rate = glm::vec3(0.0f);
+      }
     }
+    const glm::quat rotation = glm::normalize(ground_rotation * w.heel_lift);
+    const glm::vec3 position = AnkleTarget(w, foot, settings, reference, ground_rotation, rotation);
 
     const glm::vec3 blended = glm::mix(foot.ankle_position, position, w.base_weight);
     const float ground_factor =
@@ -558,16 +631,17 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
 
     if (fs != nullptr) {
       fs->initialized = true;
-      fs->smoothed_position = position;
+      fs->smoothed_position = reference;
       fs->smoothed_velocity_mps = position_rate;
-      fs->smoothed_rotation = rotation;
+      fs->smoothed_rotation = ground_rotation;
       fs->smoothed_angular_velocity_rps = rotation_rate;
-      fs->goal_position = w.goal_position;
-      fs->goal_rotation = w.goal_rotation;
+      fs->goal_position = w.goal_reference;
+      fs->goal_rotation = w.goal_ground_rotation;
       fs->smoothed_weight = smoothed_weight;
       fs->weight_velocity_per_s = weight_rate;
       fs->weight_goal = weight_target;
       fs->previous_ankle = foot.ankle_position;
+      fs->previous_reference = w.reference;
       fs->previous_rotation = foot.ankle_rotation;
     }
 

@@ -28,8 +28,9 @@ struct PlaneSweepResult {
 };
 
 // Planes from 0 to 45 degrees (step 5), the foot at every heading (step 30) relative to the
-// downhill direction, animated with a 10 degree pitch and -5 degree roll that the solver must
-// flatten away, hovering 2 cm above the plane; contact curve 0.8.
+// downhill direction, animated with a 10 degree toes-up pitch and -5 degree roll that the solver
+// must flatten away (a toes-down pitch is a heel lift the toes algorithm keeps: HeelLift test),
+// hovering 2 cm above the plane; contact curve 0.8.
 PlaneSweepResult SweepPlanes(Algorithm algorithm, uint32_t probe_count) {
   PlaneSweepResult result;
   SolverSettings settings;
@@ -42,7 +43,7 @@ PlaneSweepResult SweepPlanes(Algorithm algorithm, uint32_t probe_count) {
     ground.AddPlane(glm::vec3(0.0f), normal);
     for (int heading_deg = 0; heading_deg < 360; heading_deg += 30) {
       const float heading = static_cast<float>(heading_deg) * kRadPerDeg;
-      const glm::quat animated = YawPitchRoll(heading, 10.0f * kRadPerDeg, -5.0f * kRadPerDeg);
+      const glm::quat animated = YawPitchRoll(heading, -10.0f * kRadPerDeg, -5.0f * kRadPerDeg);
       const float x = 0.1f, z = 0.05f;
       const glm::vec3 ankle(x, ground.HeightAt(x, z) + 0.08f + 0.02f, z);
       const std::vector<core::FootInput> feet = {Foot(ankle, animated, 0.8f)};
@@ -133,6 +134,33 @@ TEST(FootAlgorithmsTest, AFootPointingStraightDownKeepsTheHeadingItsUpShows) {
   const core::FootOutput foot = Solve(ground, settings, Character(feet)).feet[0];
   EXPECT_LT(AngleDiffDeg(HeadingDeg(FootForward(foot)), 60.0f), 0.5f);
   EXPECT_LT(AngleDeg(FootUp(foot), core::kUp), 0.01f);
+}
+
+TEST(FootAlgorithmsTest, ToesKeepsTheAnimatedHeelLiftAndRollsOverTheSoleFront) {
+  // Toe-off: the animation lifts the heel 25 degrees, its toe base's sole 1 cm over the floor.
+  // The toes algorithm keeps the lift; the rigid sole rolls over its front end (the ball probe,
+  // 0.13 m ahead of the ankle, here under the toe base), which stays on the floor where the
+  // flat foot would put it. The ankle algorithm, pivoting about the ankle, flattens the foot.
+  AnalyticGround ground;
+  ground.AddFloor(0.0f);
+  const glm::quat animated = YawPitchRoll(30.0f * kRadPerDeg, 25.0f * kRadPerDeg);
+  const glm::vec3 toe(0.2f, 0.03f + 0.01f, 0.1f);
+  const glm::vec3 ankle = toe - animated * kToeLocal;
+  const std::vector<core::FootInput> feet = {Foot(ankle, animated, 1.0f)};
+  SolverSettings settings;
+  settings.algorithm = Algorithm::kToes;
+  const core::FootOutput toes = Solve(ground, settings, Character(feet)).feet[0];
+  EXPECT_LT(AngleDeg(FootUp(toes), animated * core::kUp), 0.1f);
+  EXPECT_LT(AngleDeg(FootForward(toes), animated * core::kFootForwardLocal), 0.1f);
+  const glm::vec3 front =
+      toes.ik_position + toes.ik_rotation * glm::vec3(0.0f, -0.08f, settings.probe_ball_offset_m);
+  EXPECT_NEAR(glm::distance(front, glm::vec3(toe.x, 0.0f, toe.z)), 0.0f, 1e-4f);
+  const glm::vec3 heel = toes.ik_position + toes.ik_rotation * glm::vec3(0.0f, -0.08f, -0.05f);
+  EXPECT_GT(heel.y, 0.05f);  // the heel stays up
+
+  settings.algorithm = Algorithm::kAnkle;
+  const core::FootOutput flat = Solve(ground, settings, Character(feet)).feet[0];
+  EXPECT_LT(AngleDeg(FootUp(flat), core::kUp), 0.01f);
 }
 
 // The seed's observation (III-B, III-C), measured: the ankle algorithm fixes the heel and lets

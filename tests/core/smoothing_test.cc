@@ -70,6 +70,16 @@ AnalyticGround Step(float height) {
   return ground;
 }
 
+//   the planted foot slides off a ledge at t = 0.5 s
+//   ========+   ->      y = h
+//           +=======    y = 0
+AnalyticGround Ledge(float height) {
+  AnalyticGround ground;
+  ground.AddFloor(0.0f);
+  ground.AddBox({-5.0f, -1.0f, -1.0f}, {0.0f, height, 1.0f});
+  return ground;
+}
+
 TEST(SmoothingTest, TheSpringUpdateIsExactSoStepSizeDoesNotMatter) {
   float x1 = 1.0f, v1 = 0.0f, x2 = 1.0f, v2 = 0.0f;
   core::CriticallyDampedDecay(x1, v1, 30.0f, 0.1f);
@@ -103,13 +113,13 @@ TEST(SmoothingTest, CurvedGroundGivesTheSameTrajectoryAt30And60And144Hz) {
   }
 }
 
-TEST(SmoothingTest, ARiserIsFollowedSmoothlyAndRatesDifferOnlyByWhenTheJumpIsSeen) {
-  // A 2 cm riser crossed at t = 0.5 s. Its time is known only to within a frame: a frame that
+TEST(SmoothingTest, ADropIsFollowedSmoothlyAndRatesDifferOnlyByWhenTheJumpIsSeen) {
+  // A 2 cm drop crossed at t = 0.5 s. Its time is known only to within a frame: a frame that
   // sees a new goal takes it to have moved linearly during the frame before. So a slower rate
   // starts moving earlier, by at most the step response over one 30 Hz frame:
   //   0.02 m * (1 - (1 + w dt) e^(-w dt)), w = 2 pi 20 Hz, dt = 1/30 s   (= 18.4 mm).
   // The spring's peak rate (0.92 m/s) stays under planted_max_speed_mps: no rate limit here.
-  const AnalyticGround ground = Step(0.02f);
+  const AnalyticGround ground = Ledge(0.02f);
   const float omega = core::SpringOmega(Settings().smoothing_hz);
   const float w_dt = omega / 30.0f;
   const float bound = 0.02f * (1.0f - (1.0f + w_dt) * std::exp(-w_dt));
@@ -117,21 +127,21 @@ TEST(SmoothingTest, ARiserIsFollowedSmoothlyAndRatesDifferOnlyByWhenTheJumpIsSee
   const auto at30 = Trajectory(ground, Settings(), 30, 1.5, &step30);
   const auto at144 = Trajectory(ground, Settings(), 144, 1.5);
   const float worst = WorstDifference(at30, at144);
-  std::printf("  worst difference 30 vs 144 Hz (2 cm riser): %.2f mm, bound %.2f mm\n",
+  std::printf("  worst difference 30 vs 144 Hz (2 cm drop): %.2f mm, bound %.2f mm\n",
               1000.0f * worst, 1000.0f * bound);
   EXPECT_LE(worst, bound);
-  EXPECT_NEAR(at30.rbegin()->second.y, 0.10f, 1e-5f);              // settled on the riser
-  EXPECT_NEAR(at30.at(2).y, 0.08f, 1e-6f);                         // nothing moved before it
-  EXPECT_GT(at30.at(4).y, at30.at(3).y);                           // still rising after it, and
-  for (const auto& [n, p] : at144) EXPECT_LE(p.y, 0.10f + 1e-6f);  // never past it
+  EXPECT_NEAR(at30.rbegin()->second.y, 0.08f, 1e-5f);              // settled under the ledge
+  EXPECT_NEAR(at30.at(2).y, 0.10f, 1e-6f);                         // nothing moved before it
+  EXPECT_LT(at30.at(4).y, at30.at(3).y);                           // still falling after it, and
+  for (const auto& [n, p] : at144) EXPECT_GE(p.y, 0.08f - 1e-6f);  // never past it
 }
 
-TEST(SmoothingTest, ATallRiserUnderAPlantedFootGlidesAtThePlantedRateAtEveryFrameRate) {
-  // A 15 cm riser: the correction moves at planted_max_speed_mps (1 m/s) instead of jumping, so
+TEST(SmoothingTest, ATallDropUnderAPlantedFootGlidesAtThePlantedRateAtEveryFrameRate) {
+  // A 15 cm drop: the correction moves at planted_max_speed_mps (1 m/s) instead of jumping, so
   // no frame moves the foot more than 1 m/s * dt. The glide itself is the same at any rate; it
   // starts up to one frame earlier at the slower rate (see above), so the trajectories differ
   // by at most 1 m/s * (1/30 - 1/144) s = 26.4 mm while gliding, and agree once settled.
-  const AnalyticGround ground = Step(0.15f);
+  const AnalyticGround ground = Ledge(0.15f);
   const SolverSettings settings = Settings();
   float step30 = 0.0f, step144 = 0.0f;
   const auto at30 = Trajectory(ground, settings, 30, 1.5, &step30);
@@ -139,14 +149,37 @@ TEST(SmoothingTest, ATallRiserUnderAPlantedFootGlidesAtThePlantedRateAtEveryFram
   const float bound = settings.planted_max_speed_mps * (1.0f / 30.0f - 1.0f / 144.0f);
   const float worst = WorstDifference(at30, at144);
   std::printf(
-      "  worst difference 30 vs 144 Hz (15 cm riser, rate-limited): %.2f mm, bound "
+      "  worst difference 30 vs 144 Hz (15 cm drop, rate-limited): %.2f mm, bound "
       "%.2f mm\n",
       1000.0f * worst, 1000.0f * bound);
   EXPECT_LE(worst, bound + 1e-4f);
   EXPECT_LE(step30, settings.planted_max_speed_mps / 30.0f + 1e-5f);
   EXPECT_LE(step144, settings.planted_max_speed_mps / 144.0f + 1e-5f);
-  EXPECT_NEAR(at30.rbegin()->second.y, 0.15f + 0.08f, 1e-4f);
-  EXPECT_NEAR(at144.rbegin()->second.y, 0.15f + 0.08f, 1e-4f);
+  EXPECT_NEAR(at30.rbegin()->second.y, 0.08f, 1e-4f);
+  EXPECT_NEAR(at144.rbegin()->second.y, 0.08f, 1e-4f);
+}
+
+TEST(SmoothingTest, ARiserIsClimbedAtOnceNeverThroughTheGround) {
+  // Smoothing and the planted rate limit only ever lag a correction downward: a foot lagging
+  // under its goal is a foot in the ground. Over a 2 cm and a 15 cm riser, at 30 and 144 Hz,
+  // every frame's ankle is at or above the ground's (the animated ankle is at 8 cm).
+  for (const float height : {0.02f, 0.15f}) {
+    for (const int hz : {30, 144}) {
+      const AnalyticGround ground = Step(height);
+      core::CharacterState state;
+      for (int k = 0; k <= static_cast<int>(1.5 * hz); ++k) {
+        const double t = static_cast<double>(k) / hz;
+        const float x = kSlideSpeed * static_cast<float>(t - 0.5);
+        const std::vector<core::FootInput> feet = {
+            Foot({x, 0.08f, 0.0f}, YawPitchRoll(90.0f * kRadPerDeg), 1.0f)};
+        const core::CharacterOutput out =
+            Solve(ground, Settings(), Character(feet, {x - 0.1f, 0.0f, 0.1f}, {}, t), &state);
+        const float ground_y = x >= 0.0f ? height : 0.0f;
+        EXPECT_GE(out.feet[0].ik_position.y, ground_y + 0.08f - 1e-5f)
+            << "riser " << height << " m at " << hz << " Hz, frame " << k;
+      }
+    }
+  }
 }
 
 TEST(SmoothingTest, TheFirstFrameAndAFrameWithoutProgressSnapToTheUnsmoothedAnswer) {

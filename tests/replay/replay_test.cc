@@ -1,12 +1,11 @@
 // A short deterministic replay on the demo level, through the client library to a real
-// footfall-server process: walkers on the flat lane, up the 10 degree slope and up the fake
-// stairs, in the same frames, with toes+probes+lock and the clip's own contact curve (the seed's
-// III-D weights). Correctness bounds (issue 6), not timing:
+// footfall-server process: walkers on the flat lane and up the 10 degree slope with
+// toes+probes+lock, and up the fake stairs with toes+probes+lock+pelvis, with the clip's own
+// contact curve (the seed's III-D weights). Correctness bounds (issue 6), not timing, per walker:
 //   no contact frame penetrates more than 1 cm, under 2% of contact frames float more than
 //   2 cm, sliding p95 under 1 cm.
 // Always with the synthetic walk (clip.h), so the test means something on a fresh clone; with
-// the real CMU clip (its walking part, frames 500..800) when ../shared/data is present. The
-// cases the solver misses today are DISABLED_ with the reason (see docs/EVALUATION.md).
+// the real CMU clip (its walking part, frames 500..800) when ../shared/data is present.
 #include "tests/replay/replay.h"
 
 #include <fmt/format.h>
@@ -77,13 +76,13 @@ class ReplayTest : public ::testing::Test {
     return spec;
   }
 
-  static void ExpectBounds(const FootClip& clip, const ScenarioSpec& spec,
-                           Bounds bounds = Bounds()) {
+  static void ExpectBounds(const FootClip& clip, const ScenarioSpec& spec, Bounds bounds = Bounds(),
+                           const std::string& configuration = "toes+probes+lock") {
     ASSERT_NE(client_, nullptr);
     const ClipContacts contacts = AnalyzeContacts(clip);
     ReplayOptions options;
     options.sources = {ContactSource::kCurve};
-    options.only = {"toes+probes+lock"};
+    options.only = {configuration};
     auto result = RunScenario(*client_, *device_, clip, contacts, spec, options);
     ASSERT_TRUE(result.ok()) << result.status().message();
     ASSERT_EQ(result->configurations.size(), 1u);
@@ -121,21 +120,19 @@ TEST_F(ReplayTest, SyntheticWalkStaysOnTheGroundOfTheFlatAndSlopeLanes) {
   ExpectBounds(clip, Lanes({{1.0f, kFlat}, {2.5f, kSlope10}}));
 }
 
-// Known miss (reported with issue 6's replay; docs/EVALUATION.md "Solver issues"): walking up the
-// fake stairs, a foot that lands with its toes in the next riser is raised onto the tread at
-// planted_max_speed_mps (up to 9 cm inside the step for ~10 frames), and a flat walk's stance
-// foot cannot stay pinned while the body rises ~0.4 m up the ramp during one stance (the reach
-// taper fades it, 19% float). Enable once the solver exempts penetration removal from the rate
-// limit; run it with --gtest_also_run_disabled_tests.
-TEST_F(ReplayTest, DISABLED_SyntheticWalkStaysOnTheGroundUpTheFakeStairs) {
+// Up the fake stairs (feet on the steps, the capsule on the ramp) the same bounds hold with the
+// pelvis on: a flat walk's body rises ~0.4 m up the ramp during one stance, which no leg can
+// follow from a pinned foot without the hips coming down (without the pelvis the reach taper
+// fades the trailing foot: 14% of contact frames float). Also the test of the solver's rule that
+// a correction out of the ground is never smoothed or rate-limited: a foot landing with its toes
+// in the next riser goes onto the tread at once.
+TEST_F(ReplayTest, SyntheticWalkStaysOnTheGroundUpTheFakeStairsWithThePelvis) {
   const FootClip clip = MakeSyntheticWalk(3.0);
-  ExpectBounds(clip, Lanes({{1.5f, kFakeStairs}}));
+  ExpectBounds(clip, Lanes({{1.5f, kFakeStairs}}), Bounds(), "toes+probes+lock+pelvis");
 }
 
-// Known miss (docs/EVALUATION.md): the CMU clip's own feet drift 4 cm p95 in its contact phases;
-// the lock holds them, but releases fade the weight while the toe is still down, so the foot
-// slides (1.2 cm p95 on flat, 2.4 cm on the slope) and floats at the end of stances (3.9%).
-TEST_F(ReplayTest, DISABLED_CmuWalkStaysOnTheGroundOfTheFlatAndSlopeLanes) {
+// The walking part of the real CMU clip on the flat lane and up the 10 degree slope.
+TEST_F(ReplayTest, CmuWalkStaysOnTheGroundOfTheFlatAndSlopeLanes) {
   FOOTFALL_REQUIRE_DATA("mocap/cmu_131_01_walk.bvh");
   auto bvh = LoadBvhFile(testing::DataPath("mocap/cmu_131_01_walk.bvh"));
   ASSERT_TRUE(bvh.ok()) << bvh.status().message();
@@ -145,24 +142,6 @@ TEST_F(ReplayTest, DISABLED_CmuWalkStaysOnTheGroundOfTheFlatAndSlopeLanes) {
   auto clip = MakeFootClip(*bvh, "cmu_131_01_walk.bvh", options);
   ASSERT_TRUE(clip.ok()) << clip.status().message();
   ExpectBounds(*clip, Lanes({{1.0f, kFlat}, {2.5f, kSlope10}}));
-}
-
-// The real clip through the same path, with bounds it meets today (a regression guard while the
-// bounds above are missed): no frame more than 2 cm under the ground, under 1% floating.
-TEST_F(ReplayTest, CmuWalkOnTheFlatAndSlopeLanesDoesNotRegress) {
-  FOOTFALL_REQUIRE_DATA("mocap/cmu_131_01_walk.bvh");
-  auto bvh = LoadBvhFile(testing::DataPath("mocap/cmu_131_01_walk.bvh"));
-  ASSERT_TRUE(bvh.ok()) << bvh.status().message();
-  ClipOptions options;
-  options.first_frame = 500;
-  options.last_frame = 800;
-  auto clip = MakeFootClip(*bvh, "cmu_131_01_walk.bvh", options);
-  ASSERT_TRUE(clip.ok()) << clip.status().message();
-  Bounds bounds;
-  bounds.max_penetration_m = 0.02f;
-  bounds.float_ratio = 0.05f;
-  bounds.sliding_p95_m = 0.03f;
-  ExpectBounds(*clip, Lanes({{1.0f, kFlat}, {2.5f, kSlope10}}), bounds);
 }
 
 }  // namespace
