@@ -151,7 +151,13 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
   glm::vec3 point = seed_point;
   glm::vec3 normal = seed_normal;
   if (plane.support_count >= 3 && FitHeightPlane(hits.first(n), selected, &point, &normal)) {
-    // least squares
+    // Least squares, then lifted along its normal onto the highest support hit: a rigid sole
+    // rests on the tops of a dome or of gravel, where the fitted plane would pass under them.
+    float above = 0.0f;
+    for (size_t i = 0; i < n; ++i) {
+      if (selected[i]) above = std::max(above, glm::dot(hits[i].point - point, normal));
+    }
+    point += normal * above;
   } else if (plane.support_count >= 2) {
     // Two points, or more on one line: take the two farthest apart along the ground.
     int p = first, q = last;

@@ -72,10 +72,12 @@ struct SupportPlane {
 //       ------+--x--x--  (C and B rejected, lower)      ----x--+------
 //     A rigid sole cannot pass through the higher surface, so it rests on it, flat, on the step
 //     edge: it neither sinks into the step nor tilts across the riser. Bumps and gravel lower
-//     than the tolerance stay in one set and are averaged.
+//     than the tolerance stay in one set: their tilt is averaged and the sole rests on their tops.
 //  4. The plane: least squares (heights against x, z) through the support set when it has three
-//     or more points not on one line; through two points: the line between them, with the normal
-//     the mean of their normals made perpendicular to it; one point: its own hit normal.
+//     or more points not on one line, lifted along its normal until no support point is above
+//     it (a rigid sole rests on the highest points: on a dome the fit passes under its top);
+//     through two points: the line between them, with the normal the mean of their normals made
+//     perpendicular to it; one point: its own hit normal.
 //  5. `point` is the plane's point on the vertical line through `reference` (y ignored).
 // `reference_index` is the index of the reference ray in `hits`, or -1 when there is none.
 SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& reference,

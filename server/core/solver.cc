@@ -597,12 +597,25 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
           glm::normalize(QuatFromRotationVector(rotation_residual) * w.goal_ground_rotation);
       if (w.lock_taken) {
         // A foot that plants stops where it is: the pin moves to the smoothed output
-        // (horizontally, and its rotation), so a residual left from the swing does not slide or
-        // turn the planted foot to the goal. The height still settles onto the ground.
-        fs->lock_position.x = w.goal_reference.x = reference.x;
-        fs->lock_position.z = w.goal_reference.z = reference.z;
+        // (horizontally, at the ground's height there, and its heading), so a residual left
+        // from the swing does not slide or turn the planted foot to the goal. The height still
+        // settles onto the ground.
+        glm::vec3 pin(reference.x, w.goal_reference.y, reference.z);
+        if (w.has_ground_plane) {  // the ground's height there, from the plane under the foot
+          pin.y += PlaneHeightAt(w.ground_point, w.ground_normal, pin) -
+                   PlaneHeightAt(w.ground_point, w.ground_normal, w.goal_reference);
+        }
+        fs->lock_position = w.goal_reference = pin;
+        residual = reference - pin;
+        residual.x = residual.z = 0.0f;
+        if (residual.y < 0.0f) residual.y = 0.0f;
+        reference = pin + residual;
         position_rate.x = position_rate.z = 0.0f;
-        fs->lock_rotation = w.goal_ground_rotation = ground_rotation;
+        // The pin keeps the smoothed heading and the ground's tilt (a lagging tilt on curved
+        // ground would sink the heel or the toes for the whole stance).
+        fs->lock_rotation = w.goal_ground_rotation = GroundAlignedRotation(
+            w.goal_ground_rotation * kUp, FlatForward(ground_rotation, w.flat_forward));
+        ground_rotation = w.goal_ground_rotation;
         rotation_rate = glm::vec3(0.0f);
       }
     }
