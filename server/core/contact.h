@@ -26,11 +26,14 @@ float Smoothstep(float edge0, float edge1, float x);
 // detection): 1 while the animated sole is at most contact_height_m above its ground and the
 // animated foot moves at most contact_speed_mps; 0 from contact_release_height_m or
 // contact_release_speed_mps on; smoothstep between, the two factors multiplied.
-//   `sole_height_m`: animated sole above the fitted ground under the foot, meters (negative:
-//                    the animation sinks into the ground, full contact).
-//   `speed_mps`:     the animated foot's world speed (the solver measures the ankle over the
-//                    last frame on a stream, and uses the root's vertical speed when there is
-//                    no history); unset uses the height alone.
+//   `sole_height_m`: animated sole above what it may stand on, meters (negative: the animation
+//                    sinks into it, full contact). The solver takes the lower of its height
+//                    over the ground fitted under the foot and over the animation's floor (the
+//                    root's height, or the body ground under the root when that is lower).
+//   `speed_mps`:     the animated foot's speed (the solver measures the reference joint over
+//                    the last frame on a stream, less the root's vertical velocity, and uses
+//                    the root's vertical speed when there is no history); unset uses the
+//                    height alone.
 float DerivedContactWeight(float sole_height_m, std::optional<float> speed_mps,
                            const SolverSettings& settings);
 

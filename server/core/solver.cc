@@ -461,22 +461,36 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
 
     FootState* fs = state != nullptr ? &state->feet[i] : nullptr;
     w.history = continuous && fs != nullptr && fs->initialized;
-    // The animated foot's speed: measured over the last frame on a stream; without history the
-    // root's vertical speed stands in for it (a jumping or falling character's feet move with
-    // it, while its horizontal speed says nothing: a planted foot is still as the body passes).
+    // The animated foot's speed for derived contact, measured over the last frame on a stream:
+    // of its reference joint (the toe base stays put at heel-off while the ankle rises), less
+    // the root's vertical velocity (a planted foot carried up a slope by the character
+    // controller rises with the root). Without history the root's vertical speed stands in for
+    // it (a jumping or falling character's feet move with it, while its horizontal speed says
+    // nothing: a planted foot is still as the body passes).
     float speed = std::abs(input.root_velocity_mps.y);
     float reference_speed = -1.0f;
     if (w.history) {
-      const glm::vec3 motion = foot.ankle_position - fs->previous_ankle;
-      speed = glm::length(motion) / dt;
-      w.vertical_speed_mps = motion.y / dt;
-      reference_speed = glm::length(w.reference - fs->previous_reference) / dt;
+      const glm::vec3 velocity = (w.reference - fs->previous_reference) / dt;
+      speed = glm::length(velocity - glm::vec3(0.0f, input.root_velocity_mps.y, 0.0f));
+      reference_speed = speed;
+      w.vertical_speed_mps = (foot.ankle_position.y - fs->previous_ankle.y) / dt;
     }
     if (foot.contact_weight.has_value()) {
       w.contact_given = true;
       w.contact = std::clamp(*foot.contact_weight, 0.0f, 1.0f);
+    } else if (grounded) {
+      // The sole's height over what it may stand on: the ground under the foot, or the floor
+      // the animation stands on (the root's, or the body ground under it when the root is
+      // higher: a jump), whichever is higher. So a foot the animation puts on its floor is in
+      // contact over a lower tread or a falling slope, where the ground under it is far below.
+      float height = w.sole_height_m;
+      if (out->ground.grounded) {
+        const float floor_y = std::min(input.root_position.y, out->ground.ground_height_m);
+        height = std::min(height, w.animated_sole_y - floor_y);
+      }
+      w.contact = DerivedContactWeight(height, speed, settings);
     } else {
-      w.contact = grounded ? DerivedContactWeight(w.sole_height_m, speed, settings) : 0.0f;
+      w.contact = 0.0f;
     }
     o.contact_weight = w.contact;
 

@@ -77,6 +77,48 @@ TEST(WeightsTest, OnAStreamContactAlsoFollowsTheAnimatedFootSpeed) {
   }
 }
 
+TEST(WeightsTest, ContactCountsTheAnimationsFloorAndTheRootsClimb) {
+  // The root stands on a 0.3 m platform that ends at x = 0; the foot, ahead of it over the floor
+  // 0.3 m below, is where the animation puts it: on its own floor, the root's height. Derived
+  // contact is full (the foot is brought down onto the lower ground) ...
+  AnalyticGround ground;
+  ground.AddFloor(0.0f);
+  ground.AddBox({-2.0f, -1.0f, -1.0f}, {0.0f, 0.3f, 1.0f});
+  SolverSettings settings = AnkleSettings();
+  const std::vector<core::FootInput> over_tread = {
+      Foot({0.4f, 0.3f + 0.08f, 0.0f}, YawPitchRoll(0.0f), std::nullopt)};
+  const core::FootOutput down =
+      Solve(ground, settings, Character(over_tread, {-0.3f, 0.3f, 0.0f})).feet[0];
+  EXPECT_EQ(down.contact_weight, 1.0f);
+  EXPECT_NEAR(down.ik_position.y, 0.08f, 1e-4f);
+  // ... but not when the root itself is 0.3 m over the ground under it (a jump).
+  const core::FootOutput jump =
+      Solve(ground, settings, Character(over_tread, {0.3f, 0.3f, 0.0f})).feet[0];
+  EXPECT_EQ(jump.contact_weight, 0.0f);
+
+  // On a stream, a planted foot the character controller carries up at the root's 1 m/s (a
+  // climb) stays in contact: the speed is measured against the root's vertical velocity.
+  ground = AnalyticGround();
+  ground.AddFloor(0.0f);
+  settings.smoothing_hz = 0.0f;
+  settings.foot_lock = false;
+  core::CharacterState state;
+  const float dt = 1.0f / 60.0f;
+  for (int frame = 0; frame < 2; ++frame) {
+    const float rise = 1.0f * dt * static_cast<float>(frame);
+    const std::vector<core::FootInput> feet = {
+        FootAbove(ground, 0.1f, 0, 0, rise, /*contact=*/std::nullopt)};
+    const core::FootOutput foot =
+        Solve(ground, settings, Character(feet, {0.0f, rise, 0.0f}, {0.0f, 1.0f, 0.0f}, frame * dt),
+              &state)
+            .feet[0];
+    // (The first frame has no history: the root's vertical speed stands in, test below.)
+    if (frame == 1) {
+      EXPECT_EQ(foot.contact_weight, 1.0f);
+    }
+  }
+}
+
 TEST(WeightsTest, OneShotTheRootsVerticalSpeedStandsInForTheFootSpeed) {
   // No history: a character falling at 3 m/s gets no derived contact even with its feet 2 cm
   // above the ground; one walking at 1.4 m/s keeps full contact (its planted foot is still).
