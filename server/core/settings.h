@@ -42,8 +42,9 @@ struct SolverSettings {
   // [0, 1000] Hz, natural frequency of the critically damped smoothing of foot targets, weights
   // and pelvis on a stream (omega = 2 pi f; 20 Hz settles a step in ~46 ms); 0 = off.
   float smoothing_hz = 20.0f;
-  // (0, 2] m: a locked foot is released when the animated ankle drifts this far horizontally
-  // from where it was when the lock was taken.
+  // (0, 2] m: a locked foot is released when the animated reference joint (the ankle, or the toe
+  // base for the toes algorithm) drifts this far horizontally from where it was when the lock
+  // was taken.
   float lock_release_distance_m = 0.15f;
   float lock_blend_time_s = 0.15f;    // [0, 2] blend from a released pin to the live target
   bool pelvis = true;                 // compute a pelvis offset
@@ -69,7 +70,8 @@ struct SolverSettings {
   float leg_length_m = 0.95f;
   // (0, 20] m/s. While a foot is planted (contact >= 0.5) on a stream with smoothing on, its
   // smoothed correction moves toward a new ground target no faster than this, so the target
-  // jumping a riser under a sliding planted foot on stairs glides instead of jittering.
+  // jumping a riser under a sliding planted foot on stairs glides instead of jittering. Never
+  // upward out of the ground: a correction that lifts a sole out of it is immediate.
   float planted_max_speed_mps = 1.0f;
 
   // Checks every range above. The message names the field and the value, e.g.
