@@ -429,8 +429,8 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     // The animation's heel lift (toes algorithm only; the ankle algorithm pivots about the ankle,
     // where lifting the heel would sink the toes): the animated foot's toes-down pitch from the
     // horizontal, about the foot's local +X. It is added on top of the ground rotation, so that
-    // at toe-off the foot rolls over its planted toe base as the animation does instead of being
-    // held flat (which pulls the ankle back and down, out of the leg's reach).
+    // at toe-off the foot rolls over the front of its sole as the animation does (AnkleTarget)
+    // instead of being held flat (which pulls the ankle back and down, out of the leg's reach).
     glm::quat heel_lift(1.0f, 0, 0, 0);
     if (w.toes) {
       const float forward_y = (foot.ankle_rotation * kFootForwardLocal).y;
