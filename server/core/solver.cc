@@ -37,6 +37,9 @@ constexpr float kMinDescentSpeed_mps = 0.05f;
 constexpr float kDefaultDescentSpeed_mps = 0.5f;
 constexpr float kMaxPlantTime_s = 1.0f;
 
+// A heel lift below this (sine of ~0.3 degrees, 1 mm at the heel) is a flat foot.
+constexpr float kMinHeelLiftSin = 0.005f;
+
 constexpr size_t kStackRays = 64;
 constexpr size_t kStackFeet = 8;
 
@@ -434,8 +437,9 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     glm::quat heel_lift(1.0f, 0, 0, 0);
     if (w.toes) {
       const float forward_y = (foot.ankle_rotation * kFootForwardLocal).y;
-      const float pitch_down = std::asin(std::clamp(-forward_y, -1.0f, 1.0f));
-      if (pitch_down > 0.0f) heel_lift = glm::angleAxis(pitch_down, kFootLateralLocal);
+      if (-forward_y > kMinHeelLiftSin) {  // a flat foot skips the lift's work
+        heel_lift = glm::angleAxis(std::asin(std::min(-forward_y, 1.0f)), kFootLateralLocal);
+      }
     }
     // Live (unlocked) solution, for the reference joint: its target and the ground rotation.
     glm::vec3 live_reference;
