@@ -624,10 +624,7 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
                    PlaneHeightAt(w.ground_point, w.ground_normal, w.goal_reference);
         }
         fs->lock_position = w.goal_reference = pin;
-        residual = reference - pin;
-        residual.x = residual.z = 0.0f;
-        if (residual.y < 0.0f) residual.y = 0.0f;
-        reference = pin + residual;
+        reference.y = std::max(reference.y, pin.y);  // reference.xz is the pin's already
         position_rate.x = position_rate.z = 0.0f;
         // The pin keeps the smoothed heading and the ground's tilt (a lagging tilt on curved
         // ground would sink the heel or the toes for the whole stance).

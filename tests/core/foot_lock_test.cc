@@ -77,7 +77,8 @@ float ReleaseAndBlend(const SolverSettings& settings) {
   EXPECT_LE(frames[released - 1].animated_x - frames[0].animated_x, 0.15f);
   float max_jump = 0.0f;
   for (size_t i = released; i < frames.size(); ++i) {
-    EXPECT_FALSE(frames[i].foot.locked) << "drift release re-arms only after lift-off";
+    EXPECT_FALSE(frames[i].foot.locked)
+        << "still sliding (faster than contact_speed_mps): no re-lock";
     max_jump = std::max(max_jump,
                         glm::distance(frames[i].foot.ik_position, frames[i - 1].foot.ik_position));
   }
@@ -112,6 +113,41 @@ TEST(FootLockTest, WithoutSmoothingTheBlendAloneStillHasNoPop) {
   std::printf("  largest frame-to-frame move after release (unsmoothed): %.1f mm, bound %.1f mm\n",
               1000.0f * max_jump, 1000.0f * bound);
   EXPECT_LE(max_jump, bound + 1e-4f);
+}
+
+TEST(FootLockTest, ADriftReleasedFootLocksAgainOnceTheAnimatedFootIsStillFor100Ms) {
+  // Contact stays 1: the animated foot slides 0.2 m at 0.5 m/s (released past 0.15 m), then
+  // stands still. It re-arms after kRelockStillTime_s (0.1 s, 6 frames at 60 Hz) of stillness
+  // and is pinned again for the rest of the stance.
+  AnalyticGround ground;
+  ground.AddFloor(0.0f);
+  core::CharacterState state;
+  int released = -1, relocked = -1;
+  const int stop = 24;  // frame where the slide ends: 24 / 60 s * 0.5 m/s = 0.2 m
+  glm::vec3 pinned_at(0.0f);
+  for (int i = 0; i < 60; ++i) {
+    const double t = i * kDt;
+    const float x = kSlideSpeed * static_cast<float>(std::min(i, stop) * kDt);
+    const std::vector<core::FootInput> feet = {
+        Foot({x, 0.09f, 0.0f}, YawPitchRoll(90.0f * kRadPerDeg), 1.0f)};
+    const core::FootOutput foot =
+        Solve(ground, SolverSettings{}, Character(feet, {x - 0.1f, 0.0f, 0.1f}, {}, t), &state)
+            .feet[0];
+    if (released < 0 && !foot.locked) released = i;
+    if (released >= 0 && relocked < 0 && foot.locked) {
+      relocked = i;
+      pinned_at = foot.ik_position;
+    }
+    if (relocked >= 0) {
+      EXPECT_TRUE(foot.locked) << i;
+      EXPECT_LT(glm::distance(foot.ik_position, pinned_at), 1e-3f) << i;
+    }
+  }
+  ASSERT_GT(released, 0);
+  EXPECT_LT(released, stop);
+  // Still from frame `stop` on (its speed is measured over the frame before: 0 from stop + 1).
+  EXPECT_GE(relocked, stop + 6);
+  EXPECT_LE(relocked, stop + 8);
 }
 
 TEST(FootLockTest, ReleasesAtLiftOffAndLocksAgainAtTheNextPlant) {
