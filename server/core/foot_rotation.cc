@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <glm/geometric.hpp>
-#include <glm/mat3x3.hpp>
 
 #include "server/core/conventions.h"
 
@@ -42,10 +41,33 @@ glm::vec3 ClampTilt(const glm::vec3& normal, float cos_max_tilt, float sin_max_t
 }
 
 glm::quat GroundAlignedRotation(const glm::vec3& up, const glm::vec3& flat_forward) {
-  const glm::vec3 lateral = glm::cross(flat_forward, kUp);  // unit: both inputs unit, orthogonal
-  const glm::vec3 z = glm::normalize(glm::cross(up, lateral));
-  const glm::vec3 x = glm::cross(up, z);
-  return glm::normalize(glm::quat_cast(glm::mat3(x, up, z)));
+  // Composed as heading * tilt, each in closed form, with no branch on the heading (a matrix to
+  // quaternion conversion branches on its largest component, which random headings mispredict).
+  // Heading: the rotation about +Y by psi in (-pi, pi] that takes +Z to flat_forward =
+  // (sin psi, 0, cos psi). Its half angle without a trigonometric call: the larger of cos(psi/2)
+  // and |sin(psi/2)| from its square root, the other from sin psi = 2 sin(psi/2) cos(psi/2)
+  // (the root alone loses digits to cancellation near psi = 0 or pi). cos(psi/2) >= 0.
+  const float larger = std::sqrt(0.5f * (1.0f + std::abs(flat_forward.z)));
+  const float other = 0.5f * flat_forward.x / larger;
+  const bool facing_forward = flat_forward.z >= 0.0f;
+  const float cos_half = facing_forward ? larger : std::abs(other);
+  const float sin_half = facing_forward ? other : std::copysign(larger, flat_forward.x);
+  const glm::quat heading(cos_half, 0.0f, sin_half, 0.0f);
+  // `up` in the heading's frame: (a, b, c), b = up.y > 0.
+  const float a = flat_forward.z * up.x - flat_forward.x * up.z;
+  const float b = up.y;
+  const float c = flat_forward.x * up.x + flat_forward.z * up.z;
+  // The tilt's basis in that frame (lateral = -X): y = (a, b, c), z = cross(y, -X) / s =
+  // (0, -c, b) / s, x = cross(y, z) = (s, -ab / s, -ac / s), with s = |(b, c)| >= b > 0. A tilt
+  // below 90 degrees has trace 1 + s + b + b / s > 1, so the w-first conversion is stable.
+  const float s = std::sqrt(b * b + c * c);
+  if (!(s > 1e-6f)) return heading;  // up horizontal: outside the contract
+  const float inv_s = 1.0f / s;
+  const float w = 0.5f * std::sqrt(1.0f + s + b + b * inv_s);
+  const float inv_4w = 0.25f / w;
+  const glm::quat tilt(w, (c + c * inv_s) * inv_4w, a * c * inv_s * inv_4w,
+                       -(a + a * b * inv_s) * inv_4w);
+  return heading * tilt;  // unit: both factors are, to rounding
 }
 
 }  // namespace footfall::core

@@ -96,10 +96,11 @@ struct FootWork {
   bool contact_given = false;
   float contact = 0.0f;
   // Goal after locking (unsmoothed): the reference joint's target and the ground rotation, the
-  // animation's heel lift composed on top, and the ankle target they give.
+  // animation's heel lift, the foot rotation with it composed on top, and the ankle target.
   glm::vec3 goal_reference{0.0f};
   glm::quat goal_ground_rotation{1.0f, 0, 0, 0};
   glm::quat heel_lift{1.0f, 0, 0, 0};
+  glm::quat goal_rotation{1.0f, 0, 0, 0};
   glm::vec3 goal_position{0.0f};
   // The plane fitted under the foot this frame (grounded feet only).
   bool has_ground_plane = false;
@@ -122,7 +123,7 @@ glm::vec3 Horizontal(const glm::vec3& v) { return {v.x, 0.0f, v.z}; }
 glm::vec3 AnkleFromReference(const FootWork& w, const FootInput& foot, const glm::vec3& reference,
                              const glm::quat& rotation) {
   if (!w.toes) return reference;
-  const glm::quat delta = rotation * glm::inverse(foot.ankle_rotation);
+  const glm::quat delta = rotation * glm::conjugate(foot.ankle_rotation);  // unit: the inverse
   return reference - delta * (*foot.toe_position - foot.ankle_position);
 }
 
@@ -519,9 +520,9 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     w.heel_lift = heel_lift;
     w.goal_reference = goal_reference;
     w.goal_ground_rotation = goal_ground_rotation;
-    const glm::quat goal_rotation = glm::normalize(goal_ground_rotation * heel_lift);
+    w.goal_rotation = glm::normalize(goal_ground_rotation * heel_lift);
     w.goal_position =
-        AnkleTarget(w, foot, settings, goal_reference, goal_ground_rotation, goal_rotation);
+        AnkleTarget(w, foot, settings, goal_reference, goal_ground_rotation, w.goal_rotation);
     w.ground_factor = w.pin_fraction + (1.0f - w.pin_fraction) * (grounded ? 1.0f : 0.0f);
     w.base_weight = w.contact * w.ground_factor;
   }
@@ -634,8 +635,12 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
         rotation_rate = glm::vec3(0.0f);
       }
     }
-    const glm::quat rotation = glm::normalize(ground_rotation * w.heel_lift);
-    const glm::vec3 position = AnkleTarget(w, foot, settings, reference, ground_rotation, rotation);
+    // Unsmoothed, the output is the goal of phase 3.
+    const glm::quat rotation =
+        smooth_foot ? glm::normalize(ground_rotation * w.heel_lift) : w.goal_rotation;
+    const glm::vec3 position =
+        smooth_foot ? AnkleTarget(w, foot, settings, reference, ground_rotation, rotation)
+                    : w.goal_position;
 
     const glm::vec3 blended = glm::mix(foot.ankle_position, position, w.base_weight);
     const float ground_factor =

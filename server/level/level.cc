@@ -304,7 +304,12 @@ bool Prepare(const core::GroundRay& ray, glm::vec3* unit_direction) {
   if (!(ray.max_distance_m > 0.0f) || !IsFinite(ray.origin) || !IsFinite(ray.direction)) {
     return false;
   }
-  const float length = glm::length(ray.direction);
+  const float length2 = glm::dot(ray.direction, ray.direction);
+  if (length2 == 1.0f) {  // already unit (the solver's straight-down rays): no root, no divide
+    *unit_direction = ray.direction;
+    return true;
+  }
+  const float length = std::sqrt(length2);
   if (!(length > 0.0f) || !std::isfinite(length)) return false;
   *unit_direction = ray.direction / length;
   return true;

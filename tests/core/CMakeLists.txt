@@ -4,6 +4,7 @@ footfall_add_test(footfall_core_tests
     allocation_test.cc
     foot_algorithms_test.cc
     foot_lock_test.cc
+    foot_rotation_test.cc
     footprint_test.cc
     ground_probe_test.cc
     ground_safety_test.cc
