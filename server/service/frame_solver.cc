@@ -27,7 +27,7 @@ bool FrameSolver::Solve(const core::GroundQuery& ground,
     return true;
   }
   const size_t chunks =
-      std::clamp<size_t>(feet / std::max<size_t>(feet_per_chunk, 1), 1, pool->size() * 4);
+      std::clamp<size_t>(feet / std::max<size_t>(feet_per_chunk, 1), 1, pool->size() * 8);
   pool->ParallelFor(
       characters, chunks,
       [&ground, states, frame](size_t begin, size_t end) {

@@ -21,10 +21,11 @@ void SolveCharacters(const core::GroundQuery& ground, std::span<core::CharacterS
 struct FrameSolver {
   WorkerPool* pool = nullptr;    // nullptr: always inline
   size_t inline_max_feet = 512;  // frames with at most this many feet are solved inline
-  size_t feet_per_chunk = 256;   // pool chunk size, feet
+  size_t feet_per_chunk = 128;   // pool chunk size, feet
 
   // Solves the whole frame, then calls done(). Returns true when it ran inline (done() already
-  // called on this thread); false when handed to the pool (done() runs on a pool thread).
+  // called on this thread); false when split across the pool (this thread solves chunks too;
+  // done() runs on whichever thread finishes last, possibly this one before Solve returns).
   // `ground`, `frame` and `states` must stay valid until done() is called.
   bool Solve(const core::GroundQuery& ground, std::span<core::CharacterState* const> states,
              DecodedFrame* frame, std::function<void()> done) const;

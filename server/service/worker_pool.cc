@@ -58,7 +58,21 @@ void WorkerPool::ParallelFor(size_t count, size_t chunks, std::function<void(siz
       });
     }
   }
-  wake_.notify_all();
+  if (chunks > 1) wake_.notify_all();
+  Help();
+}
+
+void WorkerPool::Help() {
+  for (;;) {
+    std::function<void()> task;
+    {
+      std::lock_guard lock(mutex_);
+      if (queue_.empty()) return;
+      task = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    task();
+  }
 }
 
 }  // namespace footfall::service

@@ -1,6 +1,7 @@
-// WorkerPool: a fixed set of threads that run chunks of a frame. Work is handed off and the
-// completion runs on the thread that finishes the last chunk, so a gRPC reaction thread never
-// waits for a frame.
+// WorkerPool: a fixed set of threads that run chunks of a frame. The thread that hands a frame
+// over runs chunks too until none are queued, then returns without waiting for the rest; the
+// completion runs on the thread that finishes the last chunk. So a gRPC reaction thread works on
+// its frame (no wake-up stands between a frame and its first chunk) but never waits for one.
 #pragma once
 
 #include <condition_variable>
@@ -23,14 +24,18 @@ class WorkerPool {
 
   size_t size() const { return threads_.size(); }
 
-  // Runs chunk(begin, end) over [0, count) split into about `chunks` ranges, on the pool, then
-  // done() once, on whichever pool thread finished last. Returns at once. `chunk` must be safe to
-  // call concurrently on disjoint ranges; both functions must stay valid until done() returns.
+  // Runs chunk(begin, end) over [0, count) split into about `chunks` ranges, then done() once,
+  // on whichever thread finished last. The calling thread takes queued chunks (its own, or
+  // another caller's) until the queue is empty, then returns, possibly before the pool's threads
+  // finish theirs; done() may have run on the caller by then. `chunk` must be safe to call
+  // concurrently on disjoint ranges; both functions must stay valid until done() returns.
   void ParallelFor(size_t count, size_t chunks, std::function<void(size_t, size_t)> chunk,
                    std::function<void()> done);
 
  private:
   void Run();
+  // Pops and runs queued tasks on the calling thread until the queue is empty.
+  void Help();
 
   std::mutex mutex_;
   std::condition_variable wake_;
