@@ -1,5 +1,6 @@
 #include "server/service/server.h"
 
+#include <absl/synchronization/mutex.h>
 #include <fmt/format.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -26,6 +27,7 @@ void SetServing(grpc::Server* server, bool serving) {
 }  // namespace
 
 core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
+  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   std::unique_ptr<Server> s(new Server());
   s->device_ = std::make_unique<level::EmbreeDevice>();
   s->store_ = std::make_unique<level::LevelStore>(*s->device_, options.limits.max_levels);

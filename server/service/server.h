@@ -36,7 +36,9 @@ struct ServerOptions {
 class Server {
  public:
   // Loads the startup levels, opens the port, reports SERVING. Errors: a startup level that
-  // does not load (its status), a port that cannot be bound (UNAVAILABLE).
+  // does not load (its status), a port that cannot be bound (UNAVAILABLE). Turns abseil's Mutex
+  // deadlock detection off for the process: a debugging aid that Debian's abseil leaves on and
+  // gRPC pays for on every lock (2 to 4% of server CPU under load, docs/PERFORMANCE.md).
   static core::StatusOr<std::unique_ptr<Server>> Start(const ServerOptions& options);
   ~Server();
 

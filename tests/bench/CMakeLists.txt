@@ -17,8 +17,12 @@ target_include_directories(footfall_bench_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(footfall_bench_support PUBLIC footfall_bench_frames footfall::level
                       footfall::core embree)
 
-# The raw gRPC echo baseline.
+# The raw gRPC echo baseline (its service and its server); also used by tests/load.
 footfall_proto_library(footfall_bench_echo_proto footfall/bench/echo)
+add_library(footfall_bench_echo STATIC echo_server.cc)
+footfall_warnings(footfall_bench_echo)
+target_include_directories(footfall_bench_echo PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(footfall_bench_echo PUBLIC footfall_bench_echo_proto gRPC::grpc++)
 
 add_executable(footfall_solver_benchmark solver_benchmark.cc)
 footfall_warnings(footfall_solver_benchmark)
@@ -30,11 +34,11 @@ add_test(NAME bench.solver_smoke
          COMMAND footfall_solver_benchmark --benchmark_min_time=0.01)
 set_tests_properties(bench.solver_smoke PROPERTIES LABELS bench TIMEOUT 300)
 
-add_executable(footfall-bench bench_main.cc echo_server.cc bullet_scene.cc machine_info.cc)
+add_executable(footfall-bench bench_main.cc bullet_scene.cc machine_info.cc)
 footfall_warnings(footfall-bench)
 target_compile_definitions(footfall-bench PRIVATE FOOTFALL_DATA_DIR="${FOOTFALL_DATA_DIR}")
 target_include_directories(footfall-bench SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
-target_link_libraries(footfall-bench PRIVATE footfall_bench_support footfall_bench_echo_proto
+target_link_libraries(footfall-bench PRIVATE footfall_bench_support footfall_bench_echo
                       footfall::service CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
                       ${BULLET_LIBRARIES})
 add_test(NAME bench.footfall_bench_quick

@@ -5,13 +5,15 @@
 //   footfall-load --spawn ...          the server runs in this process, on 127.0.0.1:0
 //
 // N streams (one connection each, like N engine instances) x M characters per frame at F Hz for
-// D seconds. One scheduler thread sends every stream's frames on a fixed timetable (stream i is
-// offset by i/N of a period), whatever the answers do; latency is measured from the scheduled
-// send time (no coordinated omission). Reports a latency histogram, achieved vs offered frame
-// rate, the server's skipped frames and server_time_us, errors, and a progress line every second.
+// D seconds, after W seconds of warm-up (--warmup-s, default 1: sent, answered and counted like
+// every frame, but their latencies are reported apart). One scheduler thread sends every
+// stream's frames on a fixed timetable (stream i is offset by i/N of a period), whatever the
+// answers do; latency is measured from the scheduled send time (no coordinated omission).
+// Reports a latency histogram, achieved vs offered frame rate, the server's skipped frames and
+// server_time_us, errors, and a progress line every second.
 // --reload-every S re-uploads the level every S seconds while the load runs (a new version each
 // time; answers report the version they were solved on).
-// Bounded: at most --max-frames frames in all, and D + the drain time.
+// Bounded: at most --max-frames frames in all, and W + D + the drain time.
 // Exit code: 0; 1 when there were errors (or, with --strict, any frame not answered); 2 on setup
 // failure.
 #include <fmt/format.h>
@@ -36,6 +38,7 @@
 #include "server/level/level_file.h"
 #include "server/service/server.h"
 #include "tests/bench/characters.h"
+#include "tests/bench/echo_server.h"
 #include "tests/bench/latency_stats.h"
 #include "tests/bench/pose_frames.h"
 #include "tests/load/level_client.h"
@@ -49,12 +52,14 @@ using Json = nlohmann::ordered_json;
 struct Options {
   std::string server;
   bool spawn = false;
+  bool echo = false;  // the streams go to a raw gRPC echo server in this process instead
   size_t spawn_threads = 0;
   size_t streams = 10;
   size_t connections = 0;  // 0 = one per stream (like one engine instance per stream)
   size_t characters = 10;
   double rate_hz = 60.0;
   double duration_s = 10.0;
+  double warmup_s = 1.0;  // first seconds of load, sent and counted but not in the latencies
   std::string form = "nested";
   std::string level_path;  // mesh to upload (default nav_test.obj, else the demo level)
   std::string level_id = "load";
@@ -107,6 +112,10 @@ level::MeshData LoadMesh(const Options& options, std::string* name) {
 int Run(const Options& options) {
   if (options.spawn == !options.server.empty()) {
     std::fprintf(stderr, "give exactly one of --server ADDR and --spawn\n");
+    return 2;
+  }
+  if (options.echo && (!options.spawn || options.reload_every_s > 0)) {
+    std::fprintf(stderr, "--echo runs with --spawn and without --reload-every\n");
     return 2;
   }
   if (options.no_upload && options.reload_every_s > 0) {
@@ -166,12 +175,17 @@ int Run(const Options& options) {
   // Streams, one connection each.
   const bench::WireForm form =
       options.form == "packed" ? bench::WireForm::kPacked : bench::WireForm::kNested;
-  const uint64_t frames_per_stream =
-      std::min<uint64_t>(static_cast<uint64_t>(std::floor(options.duration_s * options.rate_hz)),
-                         options.max_frames / std::max<size_t>(options.streams, 1));
+  const uint64_t frames_per_stream = std::min<uint64_t>(
+      static_cast<uint64_t>(std::floor((options.warmup_s + options.duration_s) * options.rate_hz)),
+      options.max_frames / std::max<size_t>(options.streams, 1));
   std::vector<std::shared_ptr<grpc::Channel>> channels;
+  // --echo: the same frames' sizes, the same streams and schedule, to the echo server instead.
+  std::unique_ptr<bench::EchoServer> echo_server;
+  if (options.echo) echo_server = std::make_unique<bench::EchoServer>();
+  const std::string& stream_address = options.echo ? echo_server->address() : address;
   std::vector<std::unique_ptr<pb::FootPlacementService::Stub>> stubs;
-  std::vector<std::unique_ptr<LoadStream>> streams;
+  std::vector<std::unique_ptr<bench::Echo::Stub>> echo_stubs;
+  std::vector<std::unique_ptr<Driver>> streams;
   size_t request_bytes = 0;
   const size_t connections =
       options.connections == 0 ? options.streams : std::min(options.connections, options.streams);
@@ -181,10 +195,9 @@ int Run(const Options& options) {
     args.SetMaxSendMessageSize(64 << 20);
     args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);  // a connection of its own
     channels.push_back(
-        grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
+        grpc::CreateCustomChannel(stream_address, grpc::InsecureChannelCredentials(), args));
   }
   for (size_t i = 0; i < options.streams; ++i) {
-    stubs.push_back(pb::FootPlacementService::NewStub(channels[i % connections]));
     pb::PoseFrame frame;
     frame.set_level_id(options.level_id);
     bench::FillFrame(bench::Cycle(pool, options.characters, i * options.characters), form, &frame);
@@ -192,8 +205,16 @@ int Run(const Options& options) {
     if (options.algorithm == "ankle") frame.mutable_settings()->set_algorithm(pb::ALGORITHM_ANKLE);
     if (options.algorithm == "toes") frame.mutable_settings()->set_algorithm(pb::ALGORITHM_TOES);
     request_bytes = frame.ByteSizeLong();
-    streams.push_back(std::make_unique<LoadStream>(stubs.back().get(), std::move(frame),
-                                                   options.characters * 2, options.rate_hz));
+    if (options.echo) {
+      echo_stubs.push_back(bench::Echo::NewStub(channels[i % connections]));
+      streams.push_back(std::make_unique<LoadStream<EchoProtocol>>(
+          echo_stubs.back().get(), bench::MakeEchoMessage(request_bytes), options.characters * 2,
+          options.rate_hz));
+    } else {
+      stubs.push_back(pb::FootPlacementService::NewStub(channels[i % connections]));
+      streams.push_back(std::make_unique<LoadStream<PlacementProtocol>>(
+          stubs.back().get(), std::move(frame), options.characters * 2, options.rate_hz));
+    }
   }
   for (auto& s : streams) s->Start();
   for (auto& c : channels)
@@ -201,15 +222,21 @@ int Run(const Options& options) {
 
   std::fprintf(stderr,
                "footfall-load: %s, level '%s' (%s, %llu triangles), %zu streams x %zu characters "
-               "(%s, %zu B/frame) at %.1f Hz for %.1f s: %llu frames per stream\n",
+               "(%s, %zu B/frame) at %.1f Hz for %.1f s after a %.1f s warm-up: %llu frames per "
+               "stream\n",
                address.c_str(), options.level_id.c_str(), mesh_name.c_str(),
                static_cast<unsigned long long>(info.triangle_count()), options.streams,
                options.characters, options.form.c_str(), request_bytes, options.rate_hz,
-               options.duration_s, static_cast<unsigned long long>(frames_per_stream));
+               options.duration_s, options.warmup_s,
+               static_cast<unsigned long long>(frames_per_stream));
 
   const Clock::time_point t0 = Clock::now() + std::chrono::milliseconds(100);
-  const Clock::time_point t_end = t0 + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(options.duration_s));
+  const Clock::time_point measure_from = t0 + std::chrono::duration_cast<Clock::duration>(
+                                                  std::chrono::duration<double>(options.warmup_s));
+  const Clock::time_point t_end =
+      measure_from + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(options.duration_s));
+  for (auto& s : streams) s->set_measure_from(measure_from);
   std::atomic<bool> sending{true};
 
   // Reloads: re-upload the same mesh every --reload-every seconds.
@@ -241,16 +268,19 @@ int Run(const Options& options) {
 
   // Progress, once a second: the last second's latencies and rates.
   std::vector<std::vector<float>> latency(streams.size()), server_us(streams.size()),
-      send_lag(streams.size());
+      send_lag(streams.size()), warmup_latency(streams.size());
   std::mutex samples_mutex;
   const auto take_all = [&](std::vector<float>* interval_latency) {
     std::lock_guard lock(samples_mutex);
     for (size_t i = 0; i < streams.size(); ++i) {
       const size_t before = latency[i].size();
-      streams[i]->TakeSamples(&latency[i], &server_us[i], &send_lag[i]);
+      const size_t warmup_before = warmup_latency[i].size();
+      streams[i]->TakeSamples(&latency[i], &server_us[i], &send_lag[i], &warmup_latency[i]);
       if (interval_latency != nullptr) {
         interval_latency->insert(interval_latency->end(), latency[i].begin() + before,
                                  latency[i].end());
+        interval_latency->insert(interval_latency->end(), warmup_latency[i].begin() + warmup_before,
+                                 warmup_latency[i].end());
       }
     }
   };
@@ -264,6 +294,7 @@ int Run(const Options& options) {
       sum.frame_errors += t.frame_errors;
       sum.character_errors += t.character_errors;
       sum.wrong_feet += t.wrong_feet;
+      sum.unmatched += t.unmatched;
       sum.queue_overflow += t.queue_overflow;
       sum.write_failures += t.write_failures;
       sum.max_level_version = std::max(sum.max_level_version, t.max_level_version);
@@ -295,8 +326,8 @@ int Run(const Options& options) {
                      static_cast<unsigned long long>(now.answered - last.answered),
                      static_cast<unsigned long long>(now.skipped - last.skipped),
                      static_cast<unsigned long long>(now.frame_errors + now.character_errors +
-                                                     now.wrong_feet + now.write_failures +
-                                                     now.queue_overflow),
+                                                     now.wrong_feet + now.unmatched +
+                                                     now.write_failures + now.queue_overflow),
                      s.p50_us, s.p99_us, s.max_us,
                      static_cast<unsigned long long>(now.max_level_version));
       }
@@ -361,18 +392,21 @@ int Run(const Options& options) {
                                   ? totals.sent - totals.answered - totals.skipped
                                   : 0;
   const uint64_t errors = stream_errors + totals.frame_errors + totals.character_errors +
-                          totals.wrong_feet + totals.write_failures + totals.queue_overflow +
-                          reload_errors + ground.failures();
+                          totals.wrong_feet + totals.unmatched + totals.write_failures +
+                          totals.queue_overflow + reload_errors + ground.failures();
   const bench::LatencySummary lat = Summary(Merge(latency));
   const bench::LatencySummary srv = Summary(Merge(server_us));
   const bench::LatencySummary lag = Summary(Merge(send_lag));
+  const bench::LatencySummary warmup = Summary(Merge(warmup_latency));
   const double offered_hz = static_cast<double>(options.streams) * options.rate_hz;
   const double sent_hz = static_cast<double>(totals.sent) / std::max(elapsed_s, 1e-9);
   const double answered_hz = static_cast<double>(totals.answered) / std::max(elapsed_s, 1e-9);
 
   fmt::print("\nfootfall-load: {} streams x {} characters ({}) at {} Hz for {:.1f} s against {}\n",
              options.streams, options.characters, options.form, options.rate_hz, elapsed_s,
-             options.spawn ? "an in-process server" : address);
+             options.echo    ? "a raw gRPC echo server in this process"
+             : options.spawn ? "an in-process server"
+                             : address);
   fmt::print(
       "  frames: offered {:.0f}/s, sent {:.0f}/s, answered {:.0f}/s; sent {}, answered {}, "
       "skipped by the server {}, unanswered {}\n",
@@ -381,14 +415,25 @@ int Run(const Options& options) {
       "  latency from scheduled send (us): p50 {:.0f}  p90 {:.0f}  p99 {:.0f}  p99.9 {:.0f}  "
       "max {:.0f}  ({} samples)\n",
       lat.p50_us, lat.p90_us, lat.p99_us, lat.p999_us, lat.max_us, lat.count);
+  if (warmup.count > 0) {
+    fmt::print(
+        "  warm-up, the first {:.1f} s (not in the latency above): p50 {:.0f}  p99 {:.0f}  max "
+        "{:.0f}  ({} samples)\n",
+        options.warmup_s, warmup.p50_us, warmup.p99_us, warmup.max_us, warmup.count);
+  }
+  if (options.echo) {
+    fmt::print("  send lag p99 {:.0f} us (an echo has no server time)\n", lag.p99_us);
+  } else {
+    fmt::print(
+        "  server time per frame (us): p50 {:.0f}  p99 {:.0f}  max {:.0f}; send lag p99 {:.0f} "
+        "us\n",
+        srv.p50_us, srv.p99_us, srv.max_us, lag.p99_us);
+  }
   fmt::print(
-      "  server time per frame (us): p50 {:.0f}  p99 {:.0f}  max {:.0f}; send lag p99 {:.0f} us\n",
-      srv.p50_us, srv.p99_us, srv.max_us, lag.p99_us);
-  fmt::print(
-      "  errors {} (streams {}, frames {}, characters {}, wrong feet {}, write {}, queue "
-      "overflow {}, reloads {})\n",
+      "  errors {} (streams {}, frames {}, characters {}, wrong feet {}, unmatched frame ids {}, "
+      "write {}, queue overflow {}, reloads {})\n",
       errors, stream_errors, totals.frame_errors, totals.character_errors, totals.wrong_feet,
-      totals.write_failures, totals.queue_overflow, reload_errors);
+      totals.unmatched, totals.write_failures, totals.queue_overflow, reload_errors);
   for (const std::string& m : stream_messages) fmt::print("    stream: {}\n", m);
   if (options.reload_every_s > 0) {
     const bench::LatencySummary r =
@@ -400,13 +445,16 @@ int Run(const Options& options) {
 
   if (!options.json_path.empty()) {
     Json j;
-    j["config"] = {{"server", options.spawn ? "spawned in-process" : address},
+    j["config"] = {{"server", options.echo    ? "raw gRPC echo, in-process"
+                              : options.spawn ? "spawned in-process"
+                                              : address},
                    {"streams", options.streams},
                    {"connections", connections},
                    {"characters", options.characters},
                    {"form", options.form},
                    {"rate_hz", options.rate_hz},
                    {"duration_s", options.duration_s},
+                   {"warmup_s", options.warmup_s},
                    {"level_id", options.level_id},
                    {"level", mesh_name},
                    {"triangles", info.triangle_count()},
@@ -420,6 +468,7 @@ int Run(const Options& options) {
                    {"skipped", totals.skipped},
                    {"unanswered", unanswered}};
     j["latency_us"] = LatencyJson(lat);
+    j["warmup_latency_us"] = LatencyJson(warmup);
     j["server_time_us"] = LatencyJson(srv);
     j["send_lag_us"] = LatencyJson(lag);
     j["errors"] = {{"total", errors},
@@ -427,6 +476,7 @@ int Run(const Options& options) {
                    {"frames", totals.frame_errors},
                    {"characters", totals.character_errors},
                    {"wrong_feet", totals.wrong_feet},
+                   {"unmatched_frame_ids", totals.unmatched},
                    {"writes", totals.write_failures},
                    {"queue_overflow", totals.queue_overflow},
                    {"reloads", reload_errors},
@@ -460,6 +510,9 @@ int main(int argc, char** argv) {
       app.add_option("--server", o.server, "host:port or unix:/path of a running server");
   app.add_flag("--spawn", o.spawn, "start a server in this process on 127.0.0.1:0")
       ->excludes(server);
+  app.add_flag("--echo", o.echo,
+               "with --spawn: the same streams and frame sizes to a raw gRPC echo server in this "
+               "process (the transport's floor under this load)");
   app.add_option("--spawn-threads", o.spawn_threads,
                  "worker threads of the spawned server (0 = all cores)");
   app.add_option("--streams", o.streams, "concurrent streams (N)")
@@ -475,6 +528,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--duration-s", o.duration_s, "seconds of load (D)")
       ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  app.add_option("--warmup-s", o.warmup_s,
+                 "seconds of load before D whose latencies are reported apart (connections "
+                 "opening)")
+      ->check(CLI::Range(0.0, 60.0))
       ->capture_default_str();
   app.add_option("--form", o.form, "nested or packed frames")
       ->check(CLI::IsMember({"nested", "packed"}))

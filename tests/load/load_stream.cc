@@ -1,5 +1,9 @@
 #include "tests/load/load_stream.h"
 
+#include <algorithm>
+#include <cstring>
+#include <string>
+
 namespace footfall::load {
 namespace {
 
@@ -16,28 +20,75 @@ size_t AnsweredFeet(const pb::CorrectionFrame& answer) {
 
 }  // namespace
 
-LoadStream::LoadStream(pb::FootPlacementService::Stub* stub, pb::PoseFrame frame,
-                       size_t feet_per_frame, double rate_hz)
+void PlacementProtocol::Prepare(uint64_t frame_id, double period_s, Request* frame) {
+  if (frame_id > 1) frame->clear_settings();
+  frame->set_frame_id(frame_id);
+  frame->set_time_s(static_cast<double>(frame_id) * period_s);
+}
+
+float PlacementProtocol::Count(const Response& answer, size_t feet_per_frame,
+                               StreamTotals* totals) {
+  totals->skipped += answer.skipped_frames();
+  if (!answer.error().empty()) {
+    ++totals->frame_errors;
+  } else {
+    if (answer.has_packed()) {
+      totals->character_errors += answer.packed().errors_size();
+    } else {
+      for (const pb::CharacterCorrection& c : answer.characters()) {
+        totals->character_errors += !c.error().empty();
+      }
+    }
+    totals->wrong_feet += AnsweredFeet(answer) != feet_per_frame;
+  }
+  const uint64_t version = answer.level_version();
+  totals->max_level_version = std::max(totals->max_level_version, version);
+  if (totals->min_level_version == 0 || version < totals->min_level_version) {
+    totals->min_level_version = version;
+  }
+  return static_cast<float>(answer.server_time_us());
+}
+
+void EchoProtocol::Prepare(uint64_t frame_id, double, Request* message) {
+  std::string& payload = *message->mutable_payload();
+  if (payload.size() < sizeof(frame_id)) payload.resize(sizeof(frame_id), 'x');
+  std::memcpy(payload.data(), &frame_id, sizeof(frame_id));
+}
+
+uint64_t EchoProtocol::FrameId(const Response& answer) {
+  uint64_t frame_id = 0;
+  if (answer.payload().size() >= sizeof(frame_id)) {
+    std::memcpy(&frame_id, answer.payload().data(), sizeof(frame_id));
+  }
+  return frame_id;
+}
+
+template <typename Protocol>
+LoadStream<Protocol>::LoadStream(typename Protocol::Stub* stub, Request frame,
+                                 size_t feet_per_frame, double rate_hz)
     : stub_(stub),
       write_(std::move(frame)),
       feet_per_frame_(feet_per_frame),
       period_s_(1.0 / rate_hz) {}
 
-void LoadStream::Start() {
-  stub_->async()->StreamCorrections(&context_, this);
-  AddHold();  // Send is called from outside the reactions until Close
-  StartRead(&answer_);
-  StartCall();
+template <typename Protocol>
+void LoadStream<Protocol>::Start() {
+  Protocol::Call(stub_, &context_, this);
+  this->AddHold();  // Send is called from outside the reactions until Close
+  this->StartRead(&answer_);
+  this->StartCall();
 }
 
-void LoadStream::PrepareWrite(const Pending& next) {
-  if (next.frame_id > 1) write_.clear_settings();
-  write_.set_frame_id(next.frame_id);
-  write_.set_time_s(static_cast<double>(next.frame_id) * period_s_);
-  send_lag_us_.push_back(MicrosecondsBetween(next.scheduled, Clock::now()));
+template <typename Protocol>
+void LoadStream<Protocol>::PrepareWrite(const Pending& next) {
+  Protocol::Prepare(next.frame_id, period_s_, &write_);
+  if (next.scheduled >= measure_from_) {
+    send_lag_us_.push_back(MicrosecondsBetween(next.scheduled, Clock::now()));
+  }
 }
 
-void LoadStream::Send(uint64_t frame_id, Clock::time_point scheduled) {
+template <typename Protocol>
+void LoadStream<Protocol>::Send(uint64_t frame_id, Clock::time_point scheduled) {
   {
     std::lock_guard lock(mutex_);
     ring_[frame_id % kRing] = {frame_id, scheduled};
@@ -54,21 +105,23 @@ void LoadStream::Send(uint64_t frame_id, Clock::time_point scheduled) {
     writing_ = true;
     PrepareWrite({frame_id, scheduled});
   }
-  StartWrite(&write_);
+  this->StartWrite(&write_);
 }
 
-void LoadStream::Close() {
+template <typename Protocol>
+void LoadStream<Protocol>::Close() {
   bool writes_done = false;
   {
     std::lock_guard lock(mutex_);
     closing_ = true;
     if (!writing_ && !writes_done_) writes_done = writes_done_ = true;
   }
-  if (writes_done) StartWritesDone();
-  RemoveHold();
+  if (writes_done) this->StartWritesDone();
+  this->RemoveHold();
 }
 
-void LoadStream::OnWriteDone(bool ok) {
+template <typename Protocol>
+void LoadStream<Protocol>::OnWriteDone(bool ok) {
   bool write = false, writes_done = false;
   {
     std::lock_guard lock(mutex_);
@@ -88,51 +141,43 @@ void LoadStream::OnWriteDone(bool ok) {
       if (closing_ && !writes_done_) writes_done = writes_done_ = true;
     }
   }
-  if (write) StartWrite(&write_);
-  if (writes_done) StartWritesDone();
+  if (write) this->StartWrite(&write_);
+  if (writes_done) this->StartWritesDone();
 }
 
-void LoadStream::OnReadDone(bool ok) {
+template <typename Protocol>
+void LoadStream<Protocol>::OnReadDone(bool ok) {
   if (!ok) return;  // the stream ended; OnDone follows
   const Clock::time_point now = Clock::now();
   {
     std::lock_guard lock(mutex_);
-    const Pending& sent = ring_[answer_.frame_id() % kRing];
-    if (sent.frame_id == answer_.frame_id()) {
-      latency_us_.push_back(MicrosecondsBetween(sent.scheduled, now));
+    const uint64_t frame_id = Protocol::FrameId(answer_);
+    const Pending& sent = ring_[frame_id % kRing];
+    bool measured = false;
+    if (sent.frame_id == frame_id) {
+      const float latency = MicrosecondsBetween(sent.scheduled, now);
+      measured = sent.scheduled >= measure_from_;
+      (measured ? latency_us_ : warmup_latency_us_).push_back(latency);
+    } else {
+      ++totals_.unmatched;
     }
     ++totals_.answered;
-    totals_.skipped += answer_.skipped_frames();
-    server_us_.push_back(static_cast<float>(answer_.server_time_us()));
-    if (!answer_.error().empty()) {
-      ++totals_.frame_errors;
-    } else {
-      if (answer_.has_packed()) {
-        totals_.character_errors += answer_.packed().errors_size();
-      } else {
-        for (const pb::CharacterCorrection& c : answer_.characters()) {
-          totals_.character_errors += !c.error().empty();
-        }
-      }
-      totals_.wrong_feet += AnsweredFeet(answer_) != feet_per_frame_;
-    }
-    const uint64_t version = answer_.level_version();
-    totals_.max_level_version = std::max(totals_.max_level_version, version);
-    if (totals_.min_level_version == 0 || version < totals_.min_level_version) {
-      totals_.min_level_version = version;
-    }
+    const float server_us = Protocol::Count(answer_, feet_per_frame_, &totals_);
+    if (measured) server_us_.push_back(server_us);
   }
-  StartRead(&answer_);
+  this->StartRead(&answer_);
 }
 
-void LoadStream::OnDone(const grpc::Status& status) {
+template <typename Protocol>
+void LoadStream<Protocol>::OnDone(const grpc::Status& status) {
   std::lock_guard lock(mutex_);
   status_ = status;
   done_ = true;
   done_cv_.notify_all();
 }
 
-grpc::Status LoadStream::Wait(Clock::time_point deadline) {
+template <typename Protocol>
+grpc::Status LoadStream<Protocol>::Wait(Clock::time_point deadline) {
   std::unique_lock lock(mutex_);
   if (!done_cv_.wait_until(lock, deadline, [this] { return done_; })) {
     lock.unlock();
@@ -145,25 +190,36 @@ grpc::Status LoadStream::Wait(Clock::time_point deadline) {
   return status_;
 }
 
-void LoadStream::TakeSamples(std::vector<float>* latency_us, std::vector<float>* server_us,
-                             std::vector<float>* send_lag_us) {
+template <typename Protocol>
+void LoadStream<Protocol>::TakeSamples(std::vector<float>* latency_us,
+                                       std::vector<float>* server_us,
+                                       std::vector<float>* send_lag_us,
+                                       std::vector<float>* warmup_latency_us) {
   std::lock_guard lock(mutex_);
   latency_us->insert(latency_us->end(), latency_us_.begin(), latency_us_.end());
   server_us->insert(server_us->end(), server_us_.begin(), server_us_.end());
   send_lag_us->insert(send_lag_us->end(), send_lag_us_.begin(), send_lag_us_.end());
+  warmup_latency_us->insert(warmup_latency_us->end(), warmup_latency_us_.begin(),
+                            warmup_latency_us_.end());
   latency_us_.clear();
   server_us_.clear();
   send_lag_us_.clear();
+  warmup_latency_us_.clear();
 }
 
-bool LoadStream::finished() const {
+template <typename Protocol>
+bool LoadStream<Protocol>::finished() const {
   std::lock_guard lock(mutex_);
   return done_;
 }
 
-StreamTotals LoadStream::totals() const {
+template <typename Protocol>
+StreamTotals LoadStream<Protocol>::totals() const {
   std::lock_guard lock(mutex_);
   return totals_;
 }
+
+template class LoadStream<PlacementProtocol>;
+template class LoadStream<EchoProtocol>;
 
 }  // namespace footfall::load
