@@ -411,6 +411,7 @@ struct NetworkFigures {
   struct Batch {
     size_t characters = 0;
     WireForm form = WireForm::kNested;
+    int probes = 0;  // probe_count sent with the frame; 0 = the server's default
     LatencySummary rtt;
     double feet_per_s = 0;
     double server_time_us_p50 = 0;
@@ -524,16 +525,36 @@ NetworkFigures MeasureNetwork(const Workload& w, const Options& options) {
     out.errors += !echo_sync.Close().ok();
   }
 
-  // The batch sweep: a fresh stream per size and form.
+  // The batch sweep: a fresh stream per size and form. With the default settings, the large
+  // packed frames are measured with one ray per foot as well (probe_count 1): the rays of the
+  // default five probes alone take more than a millisecond for 1000 characters on two cores.
+  struct Config {
+    size_t characters;
+    WireForm form;
+    int probes;
+  };
+  std::vector<Config> configs;
   for (size_t characters : {1, 10, 100, 1000, 5000}) {
     for (WireForm form : {WireForm::kNested, WireForm::kPacked}) {
+      configs.push_back({characters, form, options.probes});
+    }
+  }
+  if (options.probes == 0) {
+    for (size_t characters : {1000, 5000}) configs.push_back({characters, WireForm::kPacked, 1});
+  }
+  for (const Config& config : configs) {
+    {
+      const size_t characters = config.characters;
+      const WireForm form = config.form;
       NetworkFigures::Batch batch;
       batch.characters = characters;
       batch.form = form;
+      batch.probes = config.probes;
       pb::PoseFrame frame;
       frame.set_level_id("bench");
       FillFrame(std::span(w.pool).first(characters), form, &frame);
       ApplyBatchSettings(options, &frame);
+      if (config.probes > 0) frame.mutable_settings()->set_probe_count(config.probes);
       batch.request_bytes = frame.ByteSizeLong();
       const size_t feet = characters * 2;
       int iterations = characters <= 10     ? 2000
@@ -563,8 +584,9 @@ NetworkFigures MeasureNetwork(const Workload& w, const Options& options) {
       batch.rtt = Summarize(rtts);
       batch.server_time_us_p50 = Summarize(server_us).p50_us;
       out.batches.push_back(batch);
-      std::fprintf(stderr, "  batch %5zu %s: p50 %.0f us\n", characters,
-                   std::string(WireFormName(form)).c_str(), batch.rtt.p50_us);
+      std::fprintf(stderr, "  batch %5zu %s%s: p50 %.0f us\n", characters,
+                   std::string(WireFormName(form)).c_str(), config.probes == 1 ? ", 1 probe" : "",
+                   batch.rtt.p50_us);
     }
   }
   server->Shutdown();
@@ -817,14 +839,25 @@ int Run(const Options& options) {
   double min_solver_ratio = solver.empty() ? 0.0 : 1e9;
   for (const SolverFigures& s : solver)
     min_solver_ratio = std::min(min_solver_ratio, s.solver_over_embree);
-  const NetworkFigures::Batch* thousand = nullptr;
-  double best_e2e_feet_per_s = 0;
-  for (const NetworkFigures::Batch& b : network.batches) {
-    if (b.characters == 1000 && (thousand == nullptr || b.rtt.p50_us < thousand->rtt.p50_us)) {
-      thousand = &b;
-    }
-    best_e2e_feet_per_s = std::max(best_e2e_feet_per_s, b.feet_per_s);
+  double min_solver_ratio_level_flags = solver.empty() ? 0.0 : 1e9;
+  for (const SolverFigures& s : solver) {
+    min_solver_ratio_level_flags =
+        std::min(min_solver_ratio_level_flags, s.solver_over_embree_level_flags);
   }
+  // Per settings: [0] the frames' own (options.probes), [1] the extra one-ray rows.
+  const NetworkFigures::Batch* thousand[2] = {nullptr, nullptr};
+  double best_e2e_feet_per_s[2] = {0, 0};
+  for (const NetworkFigures::Batch& b : network.batches) {
+    const int k = b.probes == options.probes ? 0 : 1;
+    if (b.characters == 1000 &&
+        (thousand[k] == nullptr || b.rtt.p50_us < thousand[k]->rtt.p50_us)) {
+      thousand[k] = &b;
+    }
+    best_e2e_feet_per_s[k] = std::max(best_e2e_feet_per_s[k], b.feet_per_s);
+  }
+  const std::string settings_name = options.probes > 0
+                                        ? fmt::format("{} probe(s)", options.probes)
+                                        : fmt::format("defaults, {} probes", defaults.probe_count);
   const BuildFigures* million = nullptr;
   for (const BuildFigures& b : builds) {
     if (b.triangles >= 1'000'000 && b.triangles < 2'000'000) million = &b;
@@ -853,10 +886,12 @@ int Run(const Options& options) {
       "\nbatch (one stream, ping-pong)  p50      p90      p99      max   feet/s  server p50  "
       "req/ans bytes\n");
   for (const NetworkFigures::Batch& b : network.batches) {
-    fmt::print("  {:5} {:6}          {:8.0f} {:8.0f} {:8.0f} {:8.0f} {:>8} {:9.0f}  {}/{}\n",
-               b.characters, WireFormName(b.form), b.rtt.p50_us, b.rtt.p90_us, b.rtt.p99_us,
-               b.rtt.max_us, Rate(b.feet_per_s), b.server_time_us_p50, b.request_bytes,
-               b.answer_bytes);
+    const std::string form = b.probes == options.probes
+                                 ? std::string(WireFormName(b.form))
+                                 : fmt::format("{}, {} probe", WireFormName(b.form), b.probes);
+    fmt::print("  {:5} {:15} {:8.0f} {:8.0f} {:8.0f} {:8.0f} {:>8} {:9.0f}  {}/{}\n", b.characters,
+               form, b.rtt.p50_us, b.rtt.p90_us, b.rtt.p99_us, b.rtt.max_us, Rate(b.feet_per_s),
+               b.server_time_us_p50, b.request_bytes, b.answer_bytes);
   }
   fmt::print(
       "\nsolver (in-process, CPU time)   feet/s  rays/foot  solver rays/s  raw Embree rays/s  "
@@ -911,18 +946,25 @@ int Run(const Options& options) {
   fmt::print("\ntargets\n");
   fmt::print("  stream p50 <= 1.2x echo p50: {:.2f}x  {}\n", network.stream_over_echo_p50,
              Verdict(network.stream_over_echo_p50 <= 1.2));
-  if (thousand != nullptr) {
-    fmt::print("  1000 characters p50 < 1 ms: {:.0f} us ({})  {}\n", thousand->rtt.p50_us,
-               WireFormName(thousand->form), Verdict(thousand->rtt.p50_us < 1000));
+  for (int k = 0; k < 2; ++k) {
+    if (thousand[k] == nullptr) continue;
+    fmt::print("  1000 characters p50 < 1 ms: {:.0f} us ({}, {})  {}\n", thousand[k]->rtt.p50_us,
+               WireFormName(thousand[k]->form), k == 0 ? settings_name : "1 probe",
+               Verdict(thousand[k]->rtt.p50_us < 1000));
   }
   fmt::print("  solver >= 0.5x raw Embree per ray: worst {:.2f}x  {}\n", min_solver_ratio,
              Verdict(min_solver_ratio >= 0.5));
+  fmt::print("    against raw Embree with the Level's (robust) scene flags: worst {:.2f}x  {}\n",
+             min_solver_ratio_level_flags, Verdict(min_solver_ratio_level_flags >= 0.5));
   if (toes1 != nullptr) {
     fmt::print("  toes 1 probe > 2M feet/s: {}  {}\n", Rate(toes1->feet_per_s),
                Verdict(toes1->feet_per_s > 2e6));
   }
-  fmt::print("  end to end > 1M feet/s: {}  {}\n", Rate(best_e2e_feet_per_s),
-             Verdict(best_e2e_feet_per_s > 1e6));
+  for (int k = 0; k < 2; ++k) {
+    if (k == 1 && best_e2e_feet_per_s[1] == 0) continue;
+    fmt::print("  end to end > 1M feet/s: {} ({})  {}\n", Rate(best_e2e_feet_per_s[k]),
+               k == 0 ? settings_name : "1 probe", Verdict(best_e2e_feet_per_s[k] > 1e6));
+  }
   if (million != nullptr) {
     fmt::print("  1M triangles < 1 s, < 120 B/tri: {:.0f} ms, {:.1f} B/tri  {}\n",
                million->build_ms, million->resident_bytes_per_triangle,
@@ -939,10 +981,12 @@ int Run(const Options& options) {
     j["stream_rtt_us"] = Rtt(network.stream);
     j["batch"] = Json::array();
     for (const NetworkFigures::Batch& b : network.batches) {
-      j["batch"].push_back({{"characters", b.characters},
-                            {"form", WireFormName(b.form)},
-                            {"rtt_us", Rtt(b.rtt)},
-                            {"feet_per_s", b.feet_per_s}});
+      j["batch"].push_back(
+          {{"characters", b.characters},
+           {"form", WireFormName(b.form)},
+           {"probe_count", b.probes > 0 ? b.probes : static_cast<int>(defaults.probe_count)},
+           {"rtt_us", Rtt(b.rtt)},
+           {"feet_per_s", b.feet_per_s}});
     }
     j["solver"] = Json::array();
     for (const SolverFigures& s : solver) {
@@ -964,6 +1008,7 @@ int Run(const Options& options) {
                     {"embree_version", machine.embree_version}};
     j["ratios"] = {{"stream_over_echo_p50", network.stream_over_echo_p50},
                    {"solver_over_embree_min", min_solver_ratio},
+                   {"solver_over_embree_level_flags_min", min_solver_ratio_level_flags},
                    {"embree_over_bullet", rays.embree1_over_bullet},
                    {"embree_packet_over_bullet", rays.embree8_over_bullet}};
     Json details;
