@@ -416,6 +416,10 @@ struct NetworkFigures {
     double feet_per_s = 0;
     double server_time_us_p50 = 0;
     size_t request_bytes = 0, answer_bytes = 0;
+    // The raw echo of a message of request_bytes on the same machine, right after: the
+    // transport's floor for a frame this large (its answer is answer_bytes / request_bytes
+    // times larger than the echo's).
+    LatencySummary echo_rtt;
   };
   std::vector<Batch> batches;
   uint64_t errors = 0;
@@ -577,6 +581,21 @@ NetworkFigures MeasureNetwork(const Workload& w, const Options& options) {
         }
       }
       out.errors += !stream.Close().ok();
+      {
+        EchoStream echo(echo_channel);
+        const EchoMessage message = MakeEchoMessage(batch.request_bytes);
+        std::vector<double> echo_rtts;
+        for (int i = 0; i < warmup; ++i) out.errors += !echo.RoundTrip(message, &rtt_us);
+        for (int i = 0; i < iterations; ++i) {
+          if (echo.RoundTrip(message, &rtt_us)) {
+            echo_rtts.push_back(rtt_us);
+          } else {
+            ++out.errors;
+          }
+        }
+        out.errors += !echo.Close().ok();
+        batch.echo_rtt = Summarize(echo_rtts);
+      }
       double total_us = 0;
       for (double r : rtts) total_us += r;
       batch.feet_per_s =
@@ -884,14 +903,15 @@ int Run(const Options& options) {
       network.echo_cpu_us, network.stream_cpu_us, network.echo_with_sync_cpu_us);
   fmt::print(
       "\nbatch (one stream, ping-pong)  p50      p90      p99      max   feet/s  server p50  "
-      "req/ans bytes\n");
+      "echo p50 (request's bytes)  req/ans bytes\n");
   for (const NetworkFigures::Batch& b : network.batches) {
     const std::string form = b.probes == options.probes
                                  ? std::string(WireFormName(b.form))
                                  : fmt::format("{}, {} probe", WireFormName(b.form), b.probes);
-    fmt::print("  {:5} {:15} {:8.0f} {:8.0f} {:8.0f} {:8.0f} {:>8} {:9.0f}  {}/{}\n", b.characters,
-               form, b.rtt.p50_us, b.rtt.p90_us, b.rtt.p99_us, b.rtt.max_us, Rate(b.feet_per_s),
-               b.server_time_us_p50, b.request_bytes, b.answer_bytes);
+    fmt::print("  {:5} {:15} {:8.0f} {:8.0f} {:8.0f} {:8.0f} {:>8} {:9.0f} {:26.0f}  {}/{}\n",
+               b.characters, form, b.rtt.p50_us, b.rtt.p90_us, b.rtt.p99_us, b.rtt.max_us,
+               Rate(b.feet_per_s), b.server_time_us_p50, b.echo_rtt.p50_us, b.request_bytes,
+               b.answer_bytes);
   }
   fmt::print(
       "\nsolver (in-process, CPU time)   feet/s  rays/foot  solver rays/s  raw Embree rays/s  "
@@ -1034,6 +1054,7 @@ int Run(const Options& options) {
       details["batch"].push_back({{"characters", b.characters},
                                   {"form", WireFormName(b.form)},
                                   {"server_time_us_p50", b.server_time_us_p50},
+                                  {"echo_rtt_us", Rtt(b.echo_rtt)},
                                   {"request_bytes", b.request_bytes},
                                   {"answer_bytes", b.answer_bytes}});
     }
