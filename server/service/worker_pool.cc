@@ -41,38 +41,39 @@ void WorkerPool::ParallelFor(size_t count, size_t chunks, std::function<void(siz
   struct Shared {
     std::function<void(size_t, size_t)> chunk;
     std::function<void()> done;
-    std::atomic<size_t> remaining;
+    size_t count = 0, chunks = 0;
+    std::atomic<size_t> next{0};  // the next chunk nobody has claimed
+    std::atomic<size_t> remaining{0};
   };
   auto shared = std::make_shared<Shared>();
   shared->chunk = std::move(chunk);
   shared->done = std::move(done);
+  shared->count = count;
+  shared->chunks = chunks;
   shared->remaining.store(chunks);
-  {
-    std::lock_guard lock(mutex_);
-    for (size_t i = 0; i < chunks; ++i) {
-      const size_t begin = count * i / chunks;
-      const size_t end = count * (i + 1) / chunks;
-      queue_.push_back([shared, begin, end] {
-        if (begin < end) shared->chunk(begin, end);
-        if (shared->remaining.fetch_sub(1, std::memory_order_acq_rel) == 1) shared->done();
-      });
+  // Claims and runs this call's chunks until none is left unclaimed; whoever finishes the last
+  // one runs done().
+  const auto drain = [shared] {
+    for (size_t i; (i = shared->next.fetch_add(1, std::memory_order_relaxed)) < shared->chunks;) {
+      const size_t begin = shared->count * i / shared->chunks;
+      const size_t end = shared->count * (i + 1) / shared->chunks;
+      if (begin < end) shared->chunk(begin, end);
+      if (shared->remaining.fetch_sub(1, std::memory_order_acq_rel) == 1) shared->done();
     }
-  }
-  if (chunks > 1) wake_.notify_all();
-  Help();
-}
-
-void WorkerPool::Help() {
-  for (;;) {
-    std::function<void()> task;
+  };
+  const size_t helpers = std::min(chunks - 1, threads_.size());
+  if (helpers > 0) {
     {
       std::lock_guard lock(mutex_);
-      if (queue_.empty()) return;
-      task = std::move(queue_.front());
-      queue_.pop_front();
+      for (size_t i = 0; i < helpers; ++i) queue_.push_back(drain);
     }
-    task();
+    if (helpers == 1) {
+      wake_.notify_one();
+    } else {
+      wake_.notify_all();
+    }
   }
+  drain();  // this thread takes part: only in this call's chunks
 }
 
 }  // namespace footfall::service

@@ -1,5 +1,6 @@
 // WorkerPool: every chunk runs once, done() runs once after all of them, and the thread that
-// hands the work over takes part in it without waiting for the pool's threads.
+// hands the work over takes part in it, in its own work only, without waiting for the pool's
+// threads.
 #include "server/service/worker_pool.h"
 
 #include <gtest/gtest.h>
@@ -94,6 +95,47 @@ TEST(WorkerPoolTest, TheCallerSolvesItsFrameWhenThePoolIsBusy) {
   }
   gate_cv.notify_all();
   other.join();
+}
+
+TEST(WorkerPoolTest, TheCallerNeverRunsAnotherCallersChunks) {
+  WorkerPool pool(1);
+  std::mutex mutex;
+  std::condition_variable cv;
+  int blocked = 0;
+  bool release = false;
+  // A chunk that blocks (at most 10 s) until released, noting the thread that ran it.
+  std::vector<std::thread::id> ran_on;
+  const auto blocking = [&](size_t, size_t) {
+    std::unique_lock lock(mutex);
+    ran_on.push_back(std::this_thread::get_id());
+    ++blocked;
+    cv.notify_all();
+    cv.wait_for(lock, std::chrono::seconds(10), [&] { return release; });
+  };
+  const auto wait_blocked = [&](int n) {
+    std::unique_lock lock(mutex);
+    return cv.wait_for(lock, std::chrono::seconds(10), [&] { return blocked == n; });
+  };
+  // W holds its caller and the pool's one thread.
+  std::thread w([&] { pool.ParallelFor(2, 2, blocking, [] {}); });
+  ASSERT_TRUE(wait_blocked(2));
+  // X holds its caller in its first chunk; its second chunk waits, unclaimed, for the pool.
+  std::thread x([&] { pool.ParallelFor(2, 2, blocking, [] {}); });
+  ASSERT_TRUE(wait_blocked(3));
+  // Y, from this thread, runs its own chunks only: it returns at once, done.
+  bool done = false;
+  pool.ParallelFor(
+      8, 8, [](size_t, size_t) {}, [&] { done = true; });
+  EXPECT_TRUE(done);
+  {
+    std::lock_guard lock(mutex);
+    EXPECT_EQ(blocked, 3) << "this thread ran another caller's chunk";
+    for (const std::thread::id& id : ran_on) EXPECT_NE(id, std::this_thread::get_id());
+    release = true;
+  }
+  cv.notify_all();
+  w.join();
+  x.join();
 }
 
 }  // namespace
