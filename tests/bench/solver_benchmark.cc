@@ -1,6 +1,6 @@
 // Solver throughput beside raw Embree, in one binary, on the same mesh and the same rays:
 //   BM_Solve/<algorithm>/<probes>   ns per foot of the whole stateless solver (Embree ground)
-//   BM_SolveStateful                the stream's step function (lock, smoothing, pelvis)
+//   BM_SolveStateful/<probes>       the stream's step function (lock, smoothing, pelvis)
 //   BM_LevelCastRays/<batch>        footfall's Level::CastRays wrapper, rays per call
 //   BM_RawEmbree1 / BM_RawEmbree8   rtcIntersect1 and rtcIntersect8 straight on Embree
 // The level is ../shared/data/levels/nav_test.obj (FOOTFALL_DATA_DIR) or, where that is absent,
@@ -135,6 +135,7 @@ BENCHMARK(BM_Solve)->ArgsProduct({{0, 1}, {1, 3, 5}});
 void BM_SolveStateful(benchmark::State& state) {
   Workload& w = TheWorkload();
   core::SolverSettings settings;
+  settings.probe_count = static_cast<uint32_t>(state.range(0));
   std::vector<core::CharacterState> states(w.characters.size());
   core::CharacterOutput out;
   size_t feet = 0, next = 0;
@@ -153,7 +154,7 @@ void BM_SolveStateful(benchmark::State& state) {
   state.counters["feet_per_s"] =
       benchmark::Counter(static_cast<double>(feet), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SolveStateful);
+BENCHMARK(BM_SolveStateful)->Arg(1)->Arg(5);
 
 void BM_LevelCastRays(benchmark::State& state) {
   Workload& w = TheWorkload();
