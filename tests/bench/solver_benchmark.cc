@@ -140,6 +140,12 @@ void BM_SolveStateful(benchmark::State& state) {
   core::CharacterOutput out;
   size_t feet = 0, next = 0;
   double time_s = 0.0;
+  // Every character seen once first: its state sized, its history begun (the step, not the
+  // first sight, is measured).
+  for (size_t i = 0; i < w.characters.size(); ++i) {
+    core::SolveCharacter(*w.level, settings, w.characters[i], &states[i], &out);
+  }
+  time_s += 1.0 / 60.0;
   for (auto _ : state) {
     core::CharacterInput input = w.characters[next];
     input.time_s = time_s;
