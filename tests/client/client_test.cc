@@ -204,9 +204,28 @@ TEST_F(ClientTest, UploadsAndRaycastsInAnEngineFrame) {
 }
 
 TEST_F(ClientTest, EveryCallHasADeadline) {
-  // A deadline too short for any server: the call returns DEADLINE_EXCEEDED instead of waiting.
-  auto levels = client_->ListLevels(milliseconds(0));
-  EXPECT_EQ(levels.status().code(), StatusCode::kDeadlineExceeded);
+  // A deadline far too short for the work: the call returns DEADLINE_EXCEEDED instead of waiting.
+  // (Not a 0 ms call: gRPC may judge a deadline of "now" against a clock it read a moment
+  // earlier, and a fast loopback answer then beats it.) An upload of 80,000 triangles takes
+  // tens of milliseconds to send, parse and build; 1 ms is not enough.
+  UploadLevelRequest request;
+  request.level_id = "slow";
+  Mesh& mesh = request.meshes.emplace_back();
+  constexpr int kCells = 200;
+  for (int z = 0; z <= kCells; ++z) {
+    for (int x = 0; x <= kCells; ++x) {
+      mesh.positions.insert(mesh.positions.end(), {x * 0.5f, 0.0f, z * 0.5f});
+    }
+  }
+  for (int z = 0; z < kCells; ++z) {
+    for (int x = 0; x < kCells; ++x) {
+      const uint32_t a = static_cast<uint32_t>(z * (kCells + 1) + x), b = a + 1, c = a + kCells + 1,
+                     d = c + 1;
+      mesh.indices.insert(mesh.indices.end(), {a, c, b, b, c, d});
+    }
+  }
+  auto info = client_->UploadLevel(request, EngineFrame::kCanonical, milliseconds(1));
+  EXPECT_EQ(info.status().code(), StatusCode::kDeadlineExceeded) << info.status().ToString();
 }
 
 }  // namespace
