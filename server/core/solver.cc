@@ -458,7 +458,7 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
       o.ground_layer = support.layer;
     } else {
       live_reference = w.reference;
-      live_ground_rotation = foot.ankle_rotation * glm::inverse(heel_lift);  // + lift = animated
+      live_ground_rotation = foot.ankle_rotation * glm::conjugate(heel_lift);  // + lift = animated
       w.sole_height_m = std::numeric_limits<float>::infinity();
       o.ground_point = w.reference - kUp * w.joint_height_m;
       o.ground_normal = kUp;

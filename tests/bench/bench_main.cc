@@ -547,66 +547,64 @@ NetworkFigures MeasureNetwork(const Workload& w, const Options& options) {
     for (size_t characters : {1000, 5000}) configs.push_back({characters, WireForm::kPacked, 1});
   }
   for (const Config& config : configs) {
+    const size_t characters = config.characters;
+    const WireForm form = config.form;
+    NetworkFigures::Batch batch;
+    batch.characters = characters;
+    batch.form = form;
+    batch.probes = config.probes;
+    pb::PoseFrame frame;
+    frame.set_level_id("bench");
+    FillFrame(std::span(w.pool).first(characters), form, &frame);
+    ApplyBatchSettings(options, &frame);
+    if (config.probes > 0) frame.mutable_settings()->set_probe_count(config.probes);
+    batch.request_bytes = frame.ByteSizeLong();
+    const size_t feet = characters * 2;
+    int iterations = characters <= 10     ? 2000
+                     : characters <= 100  ? 1000
+                     : characters <= 1000 ? 300
+                                          : 60;
+    if (options.quick) iterations = std::max(4, iterations / 20);
+    const int warmup = std::max(3, iterations / 10);
+    CorrectionStream stream(footfall_channel);
+    std::vector<double> rtts, server_us;
+    double rtt_us = 0;
+    for (int i = 0; i < warmup; ++i) out.errors += !stream.RoundTrip(&frame, feet, &rtt_us);
+    batch.answer_bytes = stream.answer().ByteSizeLong();
+    for (int i = 0; i < iterations; ++i) {
+      if (stream.RoundTrip(&frame, feet, &rtt_us)) {
+        rtts.push_back(rtt_us);
+        server_us.push_back(static_cast<double>(stream.answer().server_time_us()));
+      } else {
+        ++out.errors;
+      }
+    }
+    out.errors += !stream.Close().ok();
     {
-      const size_t characters = config.characters;
-      const WireForm form = config.form;
-      NetworkFigures::Batch batch;
-      batch.characters = characters;
-      batch.form = form;
-      batch.probes = config.probes;
-      pb::PoseFrame frame;
-      frame.set_level_id("bench");
-      FillFrame(std::span(w.pool).first(characters), form, &frame);
-      ApplyBatchSettings(options, &frame);
-      if (config.probes > 0) frame.mutable_settings()->set_probe_count(config.probes);
-      batch.request_bytes = frame.ByteSizeLong();
-      const size_t feet = characters * 2;
-      int iterations = characters <= 10     ? 2000
-                       : characters <= 100  ? 1000
-                       : characters <= 1000 ? 300
-                                            : 60;
-      if (options.quick) iterations = std::max(4, iterations / 20);
-      const int warmup = std::max(3, iterations / 10);
-      CorrectionStream stream(footfall_channel);
-      std::vector<double> rtts, server_us;
-      double rtt_us = 0;
-      for (int i = 0; i < warmup; ++i) out.errors += !stream.RoundTrip(&frame, feet, &rtt_us);
-      batch.answer_bytes = stream.answer().ByteSizeLong();
+      EchoStream echo(echo_channel);
+      const EchoMessage message = MakeEchoMessage(batch.request_bytes);
+      std::vector<double> echo_rtts;
+      for (int i = 0; i < warmup; ++i) out.errors += !echo.RoundTrip(message, &rtt_us);
       for (int i = 0; i < iterations; ++i) {
-        if (stream.RoundTrip(&frame, feet, &rtt_us)) {
-          rtts.push_back(rtt_us);
-          server_us.push_back(static_cast<double>(stream.answer().server_time_us()));
+        if (echo.RoundTrip(message, &rtt_us)) {
+          echo_rtts.push_back(rtt_us);
         } else {
           ++out.errors;
         }
       }
-      out.errors += !stream.Close().ok();
-      {
-        EchoStream echo(echo_channel);
-        const EchoMessage message = MakeEchoMessage(batch.request_bytes);
-        std::vector<double> echo_rtts;
-        for (int i = 0; i < warmup; ++i) out.errors += !echo.RoundTrip(message, &rtt_us);
-        for (int i = 0; i < iterations; ++i) {
-          if (echo.RoundTrip(message, &rtt_us)) {
-            echo_rtts.push_back(rtt_us);
-          } else {
-            ++out.errors;
-          }
-        }
-        out.errors += !echo.Close().ok();
-        batch.echo_rtt = Summarize(echo_rtts);
-      }
-      double total_us = 0;
-      for (double r : rtts) total_us += r;
-      batch.feet_per_s =
-          total_us > 0 ? static_cast<double>(feet * rtts.size()) / (total_us * 1e-6) : 0.0;
-      batch.rtt = Summarize(rtts);
-      batch.server_time_us_p50 = Summarize(server_us).p50_us;
-      out.batches.push_back(batch);
-      std::fprintf(stderr, "  batch %5zu %s%s: p50 %.0f us\n", characters,
-                   std::string(WireFormName(form)).c_str(), config.probes == 1 ? ", 1 probe" : "",
-                   batch.rtt.p50_us);
+      out.errors += !echo.Close().ok();
+      batch.echo_rtt = Summarize(echo_rtts);
     }
+    double total_us = 0;
+    for (double r : rtts) total_us += r;
+    batch.feet_per_s =
+        total_us > 0 ? static_cast<double>(feet * rtts.size()) / (total_us * 1e-6) : 0.0;
+    batch.rtt = Summarize(rtts);
+    batch.server_time_us_p50 = Summarize(server_us).p50_us;
+    out.batches.push_back(batch);
+    std::fprintf(stderr, "  batch %5zu %s%s: p50 %.0f us\n", characters,
+                 std::string(WireFormName(form)).c_str(), config.probes == 1 ? ", 1 probe" : "",
+                 batch.rtt.p50_us);
   }
   server->Shutdown();
   return out;

@@ -32,6 +32,24 @@ int UnusedPort() {
   return ntohs(address.sin_port);
 }
 
+// A flat grid of cells x cells quads of 0.5 m at height y_m (canonical frame, meters), wound
+// counter-clockwise seen from above: 2 * cells^2 triangles.
+Mesh FlatGrid(uint32_t cells, float y_m) {
+  Mesh mesh;
+  for (uint32_t z = 0; z <= cells; ++z) {
+    for (uint32_t x = 0; x <= cells; ++x) {
+      mesh.positions.insert(mesh.positions.end(), {x * 0.5f, y_m, z * 0.5f});
+    }
+  }
+  for (uint32_t z = 0; z < cells; ++z) {
+    for (uint32_t x = 0; x < cells; ++x) {
+      const uint32_t a = z * (cells + 1) + x, b = a + 1, c = a + cells + 1, d = c + 1;
+      mesh.indices.insert(mesh.indices.end(), {a, c, d, a, d, b});
+    }
+  }
+  return mesh;
+}
+
 class ClientTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -133,21 +151,10 @@ TEST_F(ClientTest, UploadsALargeMeshInManySelfContainedChunks) {
   ASSERT_TRUE(small_chunks.ok());
   UploadLevelRequest request;
   request.level_id = "grid";
-  Mesh& mesh = request.meshes.emplace_back();
+  constexpr uint32_t kCells = 60;
+  Mesh& mesh = request.meshes.emplace_back(FlatGrid(kCells, 0.25f));
   mesh.name = "grid";
   mesh.layer = 2;
-  constexpr int kCells = 60;
-  for (int z = 0; z <= kCells; ++z) {
-    for (int x = 0; x <= kCells; ++x) {
-      mesh.positions.insert(mesh.positions.end(), {x * 0.5f, 0.25f, z * 0.5f});
-    }
-  }
-  for (int z = 0; z < kCells; ++z) {
-    for (int x = 0; x < kCells; ++x) {
-      const uint32_t a = z * (kCells + 1) + x, b = a + 1, c = a + kCells + 1, d = c + 1;
-      mesh.indices.insert(mesh.indices.end(), {a, c, d, a, d, b});
-    }
-  }
   auto info = (*small_chunks)->UploadLevel(request);
   ASSERT_TRUE(info.ok()) << info.status().ToString();
   EXPECT_EQ(info->triangle_count, 2u * kCells * kCells);
@@ -210,20 +217,7 @@ TEST_F(ClientTest, EveryCallHasADeadline) {
   // tens of milliseconds to send, parse and build; 1 ms is not enough.
   UploadLevelRequest request;
   request.level_id = "slow";
-  Mesh& mesh = request.meshes.emplace_back();
-  constexpr int kCells = 200;
-  for (int z = 0; z <= kCells; ++z) {
-    for (int x = 0; x <= kCells; ++x) {
-      mesh.positions.insert(mesh.positions.end(), {x * 0.5f, 0.0f, z * 0.5f});
-    }
-  }
-  for (int z = 0; z < kCells; ++z) {
-    for (int x = 0; x < kCells; ++x) {
-      const uint32_t a = static_cast<uint32_t>(z * (kCells + 1) + x), b = a + 1, c = a + kCells + 1,
-                     d = c + 1;
-      mesh.indices.insert(mesh.indices.end(), {a, c, b, b, c, d});
-    }
-  }
+  request.meshes.push_back(FlatGrid(200, 0.0f));
   auto info = client_->UploadLevel(request, EngineFrame::kCanonical, milliseconds(1));
   EXPECT_EQ(info.status().code(), StatusCode::kDeadlineExceeded) << info.status().ToString();
 }

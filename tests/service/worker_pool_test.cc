@@ -23,6 +23,41 @@ bool WaitFor(std::mutex& mutex, std::condition_variable& cv, const bool& flag) {
   return cv.wait_for(lock, std::chrono::seconds(10), [&] { return flag; });
 }
 
+// Chunks that block until Release (at most 10 s each, so a failing test still ends), noting the
+// threads that ran them.
+class Gate {
+ public:
+  // A chunk body for ParallelFor.
+  void Block(size_t, size_t) {
+    std::unique_lock lock(mutex_);
+    ran_on_.push_back(std::this_thread::get_id());
+    cv_.notify_all();
+    cv_.wait_for(lock, std::chrono::seconds(10), [&] { return released_; });
+  }
+  // Waits (at most 10 s) until `n` chunks are blocked; false if they never were.
+  bool WaitBlocked(size_t n) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, std::chrono::seconds(10), [&] { return ran_on_.size() == n; });
+  }
+  std::vector<std::thread::id> ran_on() {
+    std::lock_guard lock(mutex_);
+    return ran_on_;
+  }
+  void Release() {
+    {
+      std::lock_guard lock(mutex_);
+      released_ = true;
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<std::thread::id> ran_on_;
+  bool released_ = false;
+};
+
 TEST(WorkerPoolTest, EveryIndexRunsOnceThenDoneRunsOnce) {
   WorkerPool pool(2);
   for (size_t chunks : {1u, 2u, 7u, 16u, 1000u}) {
@@ -55,27 +90,14 @@ TEST(WorkerPoolTest, EveryIndexRunsOnceThenDoneRunsOnce) {
 
 TEST(WorkerPoolTest, TheCallerSolvesItsFrameWhenThePoolIsBusy) {
   WorkerPool pool(1);
-  // Two chunks that block until released, handed over by a thread of their own: it runs one, the
-  // pool's one thread the other.
-  std::mutex gate_mutex;
-  std::condition_variable gate_cv;
-  int blocked = 0;
-  bool release = false;
-  std::thread other([&] {
+  Gate gate;
+  // Two blocking chunks, handed over by a thread of their own: it runs one, the pool's one thread
+  // the other.
+  std::jthread other([&] {
     pool.ParallelFor(
-        2, 2,
-        [&](size_t, size_t) {
-          std::unique_lock lock(gate_mutex);
-          ++blocked;
-          gate_cv.notify_all();
-          gate_cv.wait(lock, [&] { return release; });
-        },
-        [] {});
+        2, 2, [&](size_t b, size_t e) { gate.Block(b, e); }, [] {});
   });
-  {
-    std::unique_lock lock(gate_mutex);
-    ASSERT_TRUE(gate_cv.wait_for(lock, std::chrono::seconds(10), [&] { return blocked == 2; }));
-  }
+  ASSERT_TRUE(gate.WaitBlocked(2));
   // Every thread of the pool is busy: this frame is solved on this thread, and done() has run
   // by the time ParallelFor returns.
   const std::thread::id caller = std::this_thread::get_id();
@@ -89,53 +111,28 @@ TEST(WorkerPoolTest, TheCallerSolvesItsFrameWhenThePoolIsBusy) {
       [&] { done = true; });
   EXPECT_TRUE(done);
   EXPECT_EQ(chunks_elsewhere.load(), 0);
-  {
-    std::lock_guard lock(gate_mutex);
-    release = true;
-  }
-  gate_cv.notify_all();
-  other.join();
+  gate.Release();
 }
 
 TEST(WorkerPoolTest, TheCallerNeverRunsAnotherCallersChunks) {
   WorkerPool pool(1);
-  std::mutex mutex;
-  std::condition_variable cv;
-  int blocked = 0;
-  bool release = false;
-  // A chunk that blocks (at most 10 s) until released, noting the thread that ran it.
-  std::vector<std::thread::id> ran_on;
-  const auto blocking = [&](size_t, size_t) {
-    std::unique_lock lock(mutex);
-    ran_on.push_back(std::this_thread::get_id());
-    ++blocked;
-    cv.notify_all();
-    cv.wait_for(lock, std::chrono::seconds(10), [&] { return release; });
-  };
-  const auto wait_blocked = [&](int n) {
-    std::unique_lock lock(mutex);
-    return cv.wait_for(lock, std::chrono::seconds(10), [&] { return blocked == n; });
-  };
+  Gate gate;
+  const auto blocking = [&](size_t b, size_t e) { gate.Block(b, e); };
   // W holds its caller and the pool's one thread.
-  std::thread w([&] { pool.ParallelFor(2, 2, blocking, [] {}); });
-  ASSERT_TRUE(wait_blocked(2));
+  std::jthread w([&] { pool.ParallelFor(2, 2, blocking, [] {}); });
+  ASSERT_TRUE(gate.WaitBlocked(2));
   // X holds its caller in its first chunk; its second chunk waits, unclaimed, for the pool.
-  std::thread x([&] { pool.ParallelFor(2, 2, blocking, [] {}); });
-  ASSERT_TRUE(wait_blocked(3));
+  std::jthread x([&] { pool.ParallelFor(2, 2, blocking, [] {}); });
+  ASSERT_TRUE(gate.WaitBlocked(3));
   // Y, from this thread, runs its own chunks only: it returns at once, done.
   bool done = false;
   pool.ParallelFor(
       8, 8, [](size_t, size_t) {}, [&] { done = true; });
   EXPECT_TRUE(done);
-  {
-    std::lock_guard lock(mutex);
-    EXPECT_EQ(blocked, 3) << "this thread ran another caller's chunk";
-    for (const std::thread::id& id : ran_on) EXPECT_NE(id, std::this_thread::get_id());
-    release = true;
-  }
-  cv.notify_all();
-  w.join();
-  x.join();
+  const std::vector<std::thread::id> ran_on = gate.ran_on();
+  EXPECT_EQ(ran_on.size(), 3u) << "this thread ran another caller's chunk";
+  for (const std::thread::id& id : ran_on) EXPECT_NE(id, std::this_thread::get_id());
+  gate.Release();
 }
 
 }  // namespace
