@@ -1,6 +1,7 @@
 # footfall::core: pure math. GLM only: no gRPC, no Embree, no I/O.
 add_library(footfall_core STATIC
   contact.cc
+  continuity.cc
   foot_lock.cc
   foot_rotation.cc
   footprint.cc

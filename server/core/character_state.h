@@ -43,12 +43,14 @@ struct FootState {
   glm::quat previous_rotation{1.0f, 0, 0, 0};  // animated ankle rotation of the last frame
 };
 
-// One character. Reset (all feet uninitialized, pelvis zero) when the foot count changes.
+// One character. Reset (all feet uninitialized, pelvis zero) when the foot count changes or a
+// frame does not follow the last one (continuity.h).
 struct CharacterState {
   bool initialized = false;
-  double last_time_s = 0.0;       // time_s of the last step, seconds
-  std::vector<FootState> feet;    // resized to the input's foot count
-  glm::vec3 pelvis_offset{0.0f};  // smoothed, world, meters
+  double last_time_s = 0.0;            // time_s of the last step, seconds
+  glm::vec3 last_root_position{0.0f};  // root of the last step, world, meters (continuity.h)
+  std::vector<FootState> feet;         // resized to the input's foot count
+  glm::vec3 pelvis_offset{0.0f};       // smoothed, world, meters
   glm::vec3 pelvis_velocity_mps{0.0f};
   float pelvis_goal_m = 0.0f;  // last unsmoothed pelvis offset (Y), meters
 };

@@ -38,9 +38,11 @@ struct FootLockResult {
 };
 
 // One frame of the lock state machine of one foot (`state` is that foot's FootState):
-//   lock     when settings.foot_lock, the foot is armed, grounded and its contact reaches
-//            kLockContact. The pin is this frame's goal (the live target, or the blend in
-//            progress), so taking a lock never moves the foot.
+//   lock     when settings.foot_lock, the foot is armed, grounded, its contact reaches
+//            kLockContact and its speed over the last frame is known and below
+//            contact_release_speed_mps (so never on the first frame of a stream or after a reset).
+//            The pin is this frame's goal (the live target, or the blend in progress), so taking a
+//            lock never moves the foot.
 //   release  when the contact falls below kUnlockContact (lift-off), or the animated reference
 //            joint drifts horizontally more than lock_release_distance_m from where it was when
 //            the lock was taken (the body slid too far from a pinned foot: the leg would stretch or

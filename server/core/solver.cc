@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "server/core/contact.h"
+#include "server/core/continuity.h"
 #include "server/core/conventions.h"
 #include "server/core/foot_lock.h"
 #include "server/core/foot_rotation.h"
@@ -300,6 +301,31 @@ void SolveGroundProbe(const SolverSettings& settings, const CharacterInput& inpu
   }
 }
 
+bool Finite(const glm::vec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+bool Finite(const glm::quat& q) { return Finite(glm::vec3(q.x, q.y, q.z)) && std::isfinite(q.w); }
+
+bool OutputIsFinite(const CharacterOutput& out) {
+  if (!Finite(out.pelvis_offset)) return false;
+  for (const FootOutput& o : out.feet) {
+    if (!Finite(o.ik_position) || !Finite(o.ik_rotation) || !std::isfinite(o.position_weight) ||
+        !std::isfinite(o.rotation_weight) || !Finite(o.ground_point) || !Finite(o.ground_normal) ||
+        !std::isfinite(o.contact_weight) || !Finite(o.plant_point) || !Finite(o.plant_normal) ||
+        !std::isfinite(o.plant_time_s)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void FallBackToAnimation(const FootInput& foot, FootOutput* o) {
+  *o = FootOutput{};
+  o->ik_position = foot.ankle_position;
+  o->ik_rotation = foot.ankle_rotation;
+  o->ground_point = foot.ankle_position;
+}
+
 }  // namespace
 
 void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
@@ -308,24 +334,16 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
   out->feet.resize(foot_count);
   out->pelvis_offset = glm::vec3(0.0f);
 
-  // Time and history. A changed foot count is a new character as far as state goes.
+  // Time and history (continuity.h). A changed foot count is a new character as far as state
+  // goes; so is a frame that does not follow the last one.
   float dt = 0.0f;
   bool continuous = false;
   if (state != nullptr) {
-    if (state->feet.size() != foot_count) {
-      state->feet.assign(foot_count, FootState{});
-      state->initialized = false;
-      state->pelvis_offset = glm::vec3(0.0f);
-      state->pelvis_velocity_mps = glm::vec3(0.0f);
-      state->pelvis_goal_m = 0.0f;
-    }
-    if (state->initialized) {
-      const double elapsed = input.time_s - state->last_time_s;
-      if (elapsed > 0.0) {
-        dt = static_cast<float>(elapsed);
-        continuous = true;
-      }
-    }
+    if (state->feet.size() != foot_count) ResetCharacterState(foot_count, state);
+    const Continuity continuity = CheckContinuity(*state, input);
+    if (continuity.reset) ResetCharacterState(foot_count, state);
+    continuous = continuity.continuous;
+    dt = continuity.dt_s;
   }
   const bool smoothing = state != nullptr && continuous && settings.smoothing_hz > 0.0f;
   const SpringStep spring = MakeSpringStep(SpringOmega(settings.smoothing_hz), dt);
@@ -718,9 +736,19 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
     }
   }
 
+  if (!OutputIsFinite(*out)) {
+    // Never answer NaN or Inf: the animated pose, unweighted, and a fresh start next frame.
+    for (size_t i = 0; i < foot_count; ++i) FallBackToAnimation(input.feet[i], &out->feet[i]);
+    out->pelvis_offset = glm::vec3(0.0f);
+    if (state != nullptr) {
+      ResetCharacterState(foot_count, state);
+      return;
+    }
+  }
   if (state != nullptr) {
     state->initialized = true;
     state->last_time_s = input.time_s;
+    state->last_root_position = input.root_position;
   }
 }
 

@@ -2,6 +2,7 @@
 footfall_add_test(footfall_core_tests
   SOURCES
     allocation_test.cc
+    continuity_test.cc
     foot_algorithms_test.cc
     foot_lock_test.cc
     foot_rotation_test.cc

@@ -49,32 +49,37 @@ std::vector<Frame> RunStream(
 }
 
 TEST(FootLockTest, ThePlantedTargetStaysWithinAMillimeterWhileTheAnimatedFootSlides5Cm) {
-  const std::vector<Frame> frames = RunStream(SolverSettings{}, 7);  // 0.1 s: 5 cm of slide
-  ASSERT_NEAR(frames.back().animated_x, 0.05f, 1e-5f);
-  for (const Frame& frame : frames) {
-    EXPECT_TRUE(frame.foot.locked);
-    EXPECT_LT(glm::distance(frame.foot.ik_position, frames.front().foot.ik_position), 1e-3f);
+  // 0.1 s after the lock: 5 cm of slide. The lock is taken on the second frame, the first whose
+  // foot speed is measured (a first frame may be a T-pose or a spawn).
+  const std::vector<Frame> frames = RunStream(SolverSettings{}, 8);
+  ASSERT_NEAR(frames.back().animated_x - frames[1].animated_x, 0.05f, 1e-5f);
+  EXPECT_FALSE(frames[0].foot.locked);
+  for (size_t i = 1; i < frames.size(); ++i) {
+    EXPECT_TRUE(frames[i].foot.locked);
+    EXPECT_LT(glm::distance(frames[i].foot.ik_position, frames[1].foot.ik_position), 1e-3f);
   }
   // The live target did move with the animation: the lock is what held the foot.
-  EXPECT_GT(glm::distance(frames.back().live.ik_position, frames.front().foot.ik_position), 0.049f);
+  EXPECT_GT(glm::distance(frames.back().live.ik_position, frames[1].foot.ik_position), 0.049f);
 }
 
 // Releases past lock_release_distance_m (0.15 m of slide, at 0.3 s) and blends out. Returns the
 // largest frame-to-frame move of the output after the release, and checks the end state.
 float ReleaseAndBlend(const SolverSettings& settings) {
   const std::vector<Frame> frames = RunStream(settings, 60);
+  // Locked on frame 1 (the first with a measured speed), then released.
+  EXPECT_TRUE(frames[1].foot.locked);
   int released = -1;
-  for (size_t i = 0; i < frames.size(); ++i) {
+  for (size_t i = 2; i < frames.size(); ++i) {
     if (!frames[i].foot.locked) {
       released = static_cast<int>(i);
       break;
     }
   }
-  EXPECT_GT(released, 0);
-  if (released <= 0) return 1e9f;
+  EXPECT_GT(released, 1);
+  if (released <= 1) return 1e9f;
   // Released on the first frame the animated ankle is more than 0.15 m from where it locked.
-  EXPECT_GT(frames[released].animated_x - frames[0].animated_x, 0.15f);
-  EXPECT_LE(frames[released - 1].animated_x - frames[0].animated_x, 0.15f);
+  EXPECT_GT(frames[released].animated_x - frames[1].animated_x, 0.15f);
+  EXPECT_LE(frames[released - 1].animated_x - frames[1].animated_x, 0.15f);
   float max_jump = 0.0f;
   for (size_t i = released; i < frames.size(); ++i) {
     EXPECT_FALSE(frames[i].foot.locked)
@@ -133,7 +138,10 @@ TEST(FootLockTest, ADriftReleasedFootLocksAgainOnceTheAnimatedFootIsStillFor100M
     const core::FootOutput foot =
         Solve(ground, SolverSettings{}, Character(feet, {x - 0.1f, 0.0f, 0.1f}, {}, t), &state)
             .feet[0];
-    if (released < 0 && !foot.locked) released = i;
+    if (i == 1) {
+      EXPECT_TRUE(foot.locked);  // the first frame with a measured speed
+    }
+    if (i >= 1 && released < 0 && !foot.locked) released = i;
     if (released >= 0 && relocked < 0 && foot.locked) {
       relocked = i;
       pinned_at = foot.ik_position;
