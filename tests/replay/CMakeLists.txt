@@ -16,6 +16,8 @@ add_library(footfall_replay_lib STATIC
   scenarios.cc
   server_process.cc
   svg.cc
+  sweep.cc
+  terrain_gen.cc
 )
 footfall_warnings(footfall_replay_lib)
 target_include_directories(footfall_replay_lib PUBLIC ${PROJECT_SOURCE_DIR})
@@ -31,7 +33,7 @@ target_link_libraries(footfall-replay PRIVATE footfall_replay_lib CLI11::CLI11)
 add_dependencies(footfall-replay footfall-server)
 
 footfall_add_test(footfall_replay_tests
-  SOURCES bvh_test.cc replay_test.cc
+  SOURCES bvh_test.cc replay_test.cc sweep_units_test.cc
   LIBS footfall_replay_lib
   LABELS replay)
 add_dependencies(footfall_replay_tests footfall-server)

@@ -7,7 +7,9 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/mat3x3.hpp>
+#include <limits>
 #include <numbers>
+#include <optional>
 
 namespace footfall::replay {
 
@@ -274,6 +276,168 @@ FootClip MakeSyntheticWalk(double duration_s) {
     clip.frames.push_back(frame);
   }
   return clip;
+}
+
+}  // namespace footfall::replay
+
+namespace footfall::replay {
+namespace {
+
+// Lower case, without a namespace prefix (up to the last ':') and without separators.
+std::string NormalizedJointName(std::string_view name) {
+  const size_t colon = name.rfind(':');
+  if (colon != std::string_view::npos) name.remove_prefix(colon + 1);
+  std::string out;
+  for (char c : name) {
+    if (c == '_' || c == '.' || c == '-' || c == ' ') continue;
+    out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  return out;
+}
+
+// The part of a normalized name left after the side's mark ("left..", "l..", "..left", "..l"),
+// or nullopt when the name has no mark of that side. `side` is "left" or "right".
+std::optional<std::string> WithoutSide(const std::string& n, std::string_view side) {
+  const std::string full(side);
+  const char letter = side[0];
+  if (n.starts_with(full)) return n.substr(full.size());
+  if (n.ends_with(full)) return n.substr(0, n.size() - full.size());
+  if (n.size() > 1 && n.front() == letter) return n.substr(1);
+  if (n.size() > 1 && n.back() == letter) return n.substr(0, n.size() - 1);
+  return std::nullopt;
+}
+
+bool IsOneOf(const std::string& s, std::initializer_list<std::string_view> words) {
+  for (std::string_view w : words) {
+    if (s == w) return true;
+  }
+  return false;
+}
+
+std::string JointList(const BvhClip& bvh) {
+  std::string known;
+  for (const BvhJoint& j : bvh.joints) {
+    if (!j.end_site) known += (known.empty() ? "" : ", ") + j.name;
+  }
+  return known;
+}
+
+}  // namespace
+
+core::StatusOr<ClipJointNames> DetectClipJoints(const BvhClip& bvh, const std::string& name) {
+  ClipJointNames names;
+  int hips = -1;
+  for (size_t j = 0; j < bvh.joints.size() && hips < 0; ++j) {
+    if (IsOneOf(NormalizedJointName(bvh.joints[j].name), {"hips", "hip", "pelvis", "root"})) {
+      hips = static_cast<int>(j);
+    }
+  }
+  if (hips < 0 && !bvh.joints.empty()) hips = 0;
+  if (hips < 0) return core::InvalidArgument(name + ": no joints");
+  names.hips = bvh.joints[static_cast<size_t>(hips)].name;
+
+  for (const std::string_view side : {std::string_view("left"), std::string_view("right")}) {
+    int ankle = -1;
+    for (size_t j = 0; j < bvh.joints.size() && ankle < 0; ++j) {
+      if (bvh.joints[j].end_site) continue;
+      const auto rest = WithoutSide(NormalizedJointName(bvh.joints[j].name), side);
+      if (rest && IsOneOf(*rest, {"foot", "ankle"})) ankle = static_cast<int>(j);
+    }
+    if (ankle < 0) {
+      return core::InvalidArgument(fmt::format(
+          "{}: no {} ankle joint (a name like {}Foot or {}Ankle; joints: {}); pass --joints", name,
+          side, side == "left" ? "Left" : "Right", side == "left" ? "Left" : "Right",
+          JointList(bvh)));
+    }
+    // The toe: the first descendant named like one, else the first child that is a joint.
+    int toe = -1, first_child = -1;
+    std::vector<bool> below(bvh.joints.size(), false);
+    below[static_cast<size_t>(ankle)] = true;
+    for (size_t j = static_cast<size_t>(ankle) + 1; j < bvh.joints.size(); ++j) {
+      const BvhJoint& joint = bvh.joints[j];
+      if (joint.parent < 0 || !below[static_cast<size_t>(joint.parent)]) continue;
+      below[j] = true;
+      if (joint.end_site) continue;
+      if (first_child < 0 && joint.parent == ankle) first_child = static_cast<int>(j);
+      const std::string n = NormalizedJointName(joint.name);
+      const auto rest = WithoutSide(n, side);
+      const std::string& base = rest ? *rest : n;
+      if (toe < 0 && IsOneOf(base, {"toe", "toes", "toebase", "ball"})) toe = static_cast<int>(j);
+    }
+    if (toe < 0) toe = first_child;
+    if (toe < 0) {
+      return core::InvalidArgument(fmt::format("{}: the {} ankle '{}' has no toe joint below it",
+                                               name, side,
+                                               bvh.joints[static_cast<size_t>(ankle)].name));
+    }
+    const std::string& ankle_name = bvh.joints[static_cast<size_t>(ankle)].name;
+    const std::string& toe_name = bvh.joints[static_cast<size_t>(toe)].name;
+    if (side == "left") {
+      names.left_ankle = ankle_name;
+      names.left_toe = toe_name;
+    } else {
+      names.right_ankle = ankle_name;
+      names.right_toe = toe_name;
+    }
+  }
+  return names;
+}
+
+float DetectUnitScale(const BvhClip& bvh, const ClipJointNames& joints) {
+  float units = 0.0f;
+  int legs = 0;
+  for (const std::string* ankle_name : {&joints.left_ankle, &joints.right_ankle}) {
+    const int ankle = bvh.FindJoint(*ankle_name);
+    if (ankle < 0) continue;
+    const BvhJoint& a = bvh.joints[static_cast<size_t>(ankle)];
+    if (a.parent < 0) continue;
+    const BvhJoint& knee = bvh.joints[static_cast<size_t>(a.parent)];
+    units += glm::length(a.offset) + glm::length(knee.offset);
+    ++legs;
+  }
+  if (legs == 0 || !(units > 0.0f)) return 1.0f;
+  units /= static_cast<float>(legs);
+  constexpr float kHumanLeg_m = 0.85f;
+  float best = 1.0f, best_error = std::numeric_limits<float>::infinity();
+  for (const float scale : {1.0f, 0.01f, 0.0254f, 0.001f, 0.056444f}) {
+    const float error = std::abs(std::log(units * scale / kHumanLeg_m));
+    if (error < best_error) {
+      best_error = error;
+      best = scale;
+    }
+  }
+  return best;
+}
+
+bool FirstFrameIsInsertedPose(const BvhClip& bvh, const ClipJointNames& joints, float unit_scale) {
+  if (bvh.frame_count < 2) return false;
+  const auto integral_rotations = [&](size_t frame) {
+    const float* values = bvh.FrameValues(frame);
+    for (const BvhJoint& j : bvh.joints) {
+      for (size_t c = 0; c < j.channels.size(); ++c) {
+        const BvhChannel ch = j.channels[c];
+        if (ch == BvhChannel::kXposition || ch == BvhChannel::kYposition ||
+            ch == BvhChannel::kZposition) {
+          continue;
+        }
+        const float v = values[j.first_channel + c];
+        if (v != std::round(v)) return false;
+      }
+    }
+    return true;
+  };
+  if (integral_rotations(0) && !integral_rotations(1)) return true;
+  BvhPose p0, p1;
+  ComputePose(bvh, 0, unit_scale, &p0);
+  ComputePose(bvh, 1, unit_scale, &p1);
+  for (const std::string* n : {&joints.left_ankle, &joints.right_ankle}) {
+    const int j = bvh.FindJoint(*n);
+    if (j >= 0 && glm::distance(p0.positions_m[static_cast<size_t>(j)],
+                                p1.positions_m[static_cast<size_t>(j)]) > 0.2f) {
+      return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace footfall::replay

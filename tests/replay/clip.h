@@ -56,6 +56,27 @@ struct ClipJointNames {
   std::string right_toe = "RightToe";
 };
 
+// Joint names detected from common naming schemes: the CMU files (LeftAnkle/LeftToe), the
+// cgspeed conversion and Motionbuilder (LeftFoot/LeftToeBase), Mixamo (mixamorig:LeftFoot),
+// and side-suffixed rigs (foot.L, Foot_L, l_ankle). Names are compared without case, without any
+// namespace prefix up to a ':' and without '_', '.', '-' and spaces. The ankle is a joint named
+// foot or ankle with the side's mark; the toe is the first joint below it named toe, toes,
+// toebase or ball, else its first child that is not an End Site. The hips are the joint named
+// hips, hip, pelvis or root, else the first root of the file. INVALID_ARGUMENT naming what is
+// missing, with the joints the file has.
+core::StatusOr<ClipJointNames> DetectClipJoints(const BvhClip& bvh, const std::string& name);
+
+// Meters per clip unit from the skeleton's size: of the common units (meters, centimeters,
+// inches, millimeters, the cgspeed CMU conversion's 0.056444 m) the one that makes the mean
+// thigh + shin length of `joints` closest to a human's 0.85 m (in ratio). The ankle's parent and
+// grandparent are the knee and the hip.
+float DetectUnitScale(const BvhClip& bvh, const ClipJointNames& joints);
+
+// True when frame 0 is a T-pose the exporter inserted (the cgspeed conversion does): every value
+// of the frame's rotation channels is an integer and frame 1 is not, or frame 0's pose is far
+// from frame 1's (some foot more than 0.2 m away at unit scale `unit_scale`).
+bool FirstFrameIsInsertedPose(const BvhClip& bvh, const ClipJointNames& joints, float unit_scale);
+
 struct ClipFootPose {
   glm::vec3 hip_m{0.0f};              // hip joint (top of the thigh), clip frame, meters
   glm::vec3 ankle_m{0.0f};            // clip frame, meters

@@ -98,4 +98,22 @@ ClipContacts AnalyzeContacts(const FootClip& clip) {
   return out;
 }
 
+ClipContacts CutContacts(const ClipContacts& contacts, size_t cut) {
+  ClipContacts out = contacts;
+  for (FootContacts& c : out.feet) {
+    std::vector<ContactPhase> phases;
+    for (const ContactPhase& p : c.phases) {
+      if (p.begin <= cut && cut < p.end) {
+        if (p.begin < cut) phases.push_back({p.begin, cut});
+        if (cut + 1 < p.end) phases.push_back({cut + 1, p.end});
+      } else {
+        phases.push_back(p);
+      }
+    }
+    c.phases = std::move(phases);
+    if (cut < c.contact.size()) c.contact[cut] = 0;  // no frame-to-frame step across the cut
+  }
+  return out;
+}
+
 }  // namespace footfall::replay

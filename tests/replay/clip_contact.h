@@ -48,4 +48,9 @@ struct ClipContacts {
 
 ClipContacts AnalyzeContacts(const FootClip& clip);
 
+// The contacts of a clip cut at frame `cut` (a teleport): every phase spanning it ends at `cut`
+// and a new one begins on the frame after; frame `cut` is out of contact (no step across the
+// cut is measured). The curve is unchanged.
+ClipContacts CutContacts(const ClipContacts& contacts, size_t cut);
+
 }  // namespace footfall::replay

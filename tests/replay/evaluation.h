@@ -85,7 +85,8 @@ struct FootSample {
   glm::vec3 hip_m{0.0f};                        // hip joint after the pelvis offset
   float position_weight = 0.0f;                 // as answered (0 for `none`)
   bool locked = false;
-  bool grounded = false;  // the server's `grounded`
+  bool grounded = false;        // the server's `grounded`
+  float contact_weight = 0.0f;  // the server's contact weight (given or derived), 0 for `none`
 };
 
 // The final pose of one walker over the clip.

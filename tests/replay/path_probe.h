@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <glm/vec3.hpp>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "server/core/ground_query.h"
@@ -44,6 +45,25 @@ struct PathSearch {
   uint32_t body_layer_mask = core::kAllLayers;
   size_t max_results = 10;
 };
+
+// One candidate: the clip started with its hips over (x, z) walking toward heading_deg, placed
+// by the capsule controller; nullopt when it is not walkable (the rules above).
+std::optional<PathCandidate> EvaluatePath(const core::GroundQuery& level, const FootClip& clip,
+                                          const PathSearch& search, float x, float z,
+                                          float heading_deg);
+
+// Random paths apart from each other (starts at least kMinPathSeparation_m apart, or headings at
+// least kMinPathTurn_deg apart).
+inline constexpr float kMinPathSeparation_m = 1.0f;
+inline constexpr float kMinPathTurn_deg = 30.0f;
+
+// Up to `count` walkable paths drawn at random: starts uniform over the bounds inset by
+// margin_m, whole-degree headings uniform over [0, 360), at most `max_attempts` candidates tried
+// (grid_step_m, heading_step_deg and max_results are not used). Deterministic for a seed, on
+// every machine.
+std::vector<PathCandidate> FindRandomPaths(const core::GroundQuery& level, const FootClip& clip,
+                                           const PathSearch& search, size_t count, uint32_t seed,
+                                           size_t max_attempts = 400);
 
 // Best first. Deterministic (grid order breaks ties).
 std::vector<PathCandidate> FindWalkablePaths(const core::GroundQuery& level, const FootClip& clip,

@@ -11,6 +11,7 @@
 
 #include "server/level/demo_level.h"
 #include "server/level/level_file.h"
+#include "tests/replay/terrain_gen.h"
 
 namespace footfall::replay {
 
@@ -115,6 +116,7 @@ void ApplyCorrection(const FootClip& clip, const PlacedFrame& p,
       s.position_weight = wp;
       s.locked = c.locked;
       s.grounded = c.grounded;
+      s.contact_weight = c.contact_weight;
     }
     const glm::quat delta = s.rotation * glm::inverse(a.rotation);
     s.toe_m = s.ankle_m + delta * (a.toe_m - a.ankle_m);
@@ -174,9 +176,15 @@ core::StatusOr<ReplayLevel> LoadReplayLevel(const level::EmbreeDevice& device,
                                             const std::filesystem::path& path,
                                             const std::vector<level::LayerRule>& rules) {
   ReplayLevel out;
+  const std::string text = path.string();
   if (path.empty()) {
     out.name = "demo";
     out.mesh = level::BuildDemoLevel();
+  } else if (text.starts_with(kGeneratedPrefix)) {
+    auto terrain = FindTerrain(text.substr(std::string_view(kGeneratedPrefix).size()));
+    if (!terrain.ok()) return terrain.status();
+    out.name = terrain->name;
+    out.mesh = MakeTerrainMesh(*terrain);
   } else {
     out.name = path.filename().string();
     auto mesh = level::LoadLevelFile(path, out.name, level::LoadLimits{});
@@ -228,14 +236,37 @@ core::StatusOr<ScenarioResult> RunScenario(footfall::Client& client,
   auto level = LoadReplayLevel(device, spec.level_path, spec.layer_rules);
   if (!level.ok()) return level.status();
   const std::string level_id = "replay-" + spec.name;
-  auto uploaded = client.UploadLevel(MakeUpload(level_id, *level));
-  if (!uploaded.ok()) {
-    return core::Internal(fmt::format("scenario {}: upload of {}: {}", spec.name, level->name,
-                                      uploaded.status().ToString()));
-  }
+  const core::Status uploaded = UploadReplayLevel(client, *level, level_id);
+  if (!uploaded.ok()) return core::Internal("scenario " + spec.name + ": " + uploaded.message());
   say(fmt::format("{}: level {} ({} triangles) uploaded as '{}'", spec.name, level->name,
-                  uploaded->triangle_count, level_id));
+                  level->mesh.triangle_count(), level_id));
+  auto result = RunScenarioOn(client, *level, level_id, clip, contacts, spec, options);
+  if (result.ok()) result->seconds = std::chrono::duration<double>(Clock::now() - started).count();
+  return result;
+}
 
+core::Status UploadReplayLevel(footfall::Client& client, const ReplayLevel& level,
+                               const std::string& level_id) {
+  auto uploaded = client.UploadLevel(MakeUpload(level_id, level));
+  if (!uploaded.ok()) {
+    return core::Internal(
+        fmt::format("upload of {}: {}", level.name, uploaded.status().ToString()));
+  }
+  return core::Status{};
+}
+
+core::StatusOr<ScenarioResult> RunScenarioOn(footfall::Client& client, const ReplayLevel& level_in,
+                                             const std::string& level_id, const FootClip& clip,
+                                             const ClipContacts& contacts, const ScenarioSpec& spec,
+                                             const ReplayOptions& options) {
+  const auto started = Clock::now();
+  const auto say = [&](const std::string& line) {
+    if (options.progress) options.progress(line);
+  };
+  if (spec.walkers.empty()) {
+    return core::InvalidArgument(fmt::format("scenario {}: no walkers", spec.name));
+  }
+  const ReplayLevel* level = &level_in;
   ScenarioResult result;
   result.spec = spec;
   result.level = level->level;
@@ -243,6 +274,22 @@ core::StatusOr<ScenarioResult> RunScenario(footfall::Client& client,
     PlacementOptions p = placement;
     p.body_layer_mask = spec.body_layer_mask;
     result.walks.push_back(PlaceClip(clip, *level->level, p));
+    if (spec.teleport_frame > 0 && spec.teleport_frame < clip.frames.size()) {
+      PlacementOptions to = spec.teleport_to;
+      to.body_layer_mask = spec.body_layer_mask;
+      const PlacedWalk there = PlaceClip(clip, *level->level, to);
+      PlacedWalk& walk = result.walks.back();
+      std::copy(there.frames.begin() + static_cast<std::ptrdiff_t>(spec.teleport_frame),
+                there.frames.end(),
+                walk.frames.begin() + static_cast<std::ptrdiff_t>(spec.teleport_frame));
+    }
+  }
+  // At a teleport the clip's contact phases end (a planted foot does not slide to the new place).
+  ClipContacts cut_contacts;
+  const ClipContacts* contacts_used = &contacts;
+  if (spec.teleport_frame > 0 && spec.teleport_frame < clip.frames.size()) {
+    cut_contacts = CutContacts(contacts, spec.teleport_frame);
+    contacts_used = &cut_contacts;
   }
 
   std::vector<Configuration> configurations;
@@ -288,7 +335,7 @@ core::StatusOr<ScenarioResult> RunScenario(footfall::Client& client,
       rtt_ms.reserve(n);
       for (size_t f = 0; f < n; ++f) {
         if (session) {
-          FillPoseFrame(result.walks, contacts, f, source, &frame);
+          FillPoseFrame(result.walks, *contacts_used, f, source, &frame);
           footfall::Status status;
           for (int attempt = 0;; ++attempt) {
             const auto sent = Clock::now();
@@ -325,7 +372,7 @@ core::StatusOr<ScenarioResult> RunScenario(footfall::Client& client,
       for (size_t w = 0; w < result.walks.size(); ++w) {
         MeasureGround(*level->level, spec.ik_layer_mask, result.walks[w], &out.tracks[w]);
       }
-      out.metrics = ComputeMetrics(clip, contacts, out.tracks, clip.frame_time_s);
+      out.metrics = ComputeMetrics(clip, *contacts_used, out.tracks, clip.frame_time_s);
       out.round_trip_ms_p50 = Percentile(rtt_ms, 0.5);
       out.round_trip_ms_p99 = Percentile(rtt_ms, 0.99);
       say(fmt::format(

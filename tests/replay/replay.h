@@ -58,8 +58,9 @@ struct ReplayLevel {
   std::shared_ptr<const level::Level> level;
 };
 
-// `path` empty: the embedded demo level (server/level/demo_level.h). Otherwise an .obj, .gltf or
-// .glb file, its layers from `rules` (unmatched triangles on layer 0).
+// `path` empty: the embedded demo level (server/level/demo_level.h); "gen:NAME": a generated
+// terrain (terrain_gen.h). Otherwise an .obj, .gltf or .glb file, its layers from `rules`
+// (unmatched triangles on layer 0).
 core::StatusOr<ReplayLevel> LoadReplayLevel(const level::EmbreeDevice& device,
                                             const std::filesystem::path& path,
                                             const std::vector<level::LayerRule>& rules);
@@ -72,7 +73,12 @@ struct ScenarioSpec {
   uint32_t ik_layer_mask = core::kAllLayers;
   uint32_t body_layer_mask = core::kAllLayers;
   std::vector<PlacementOptions> walkers;  // one character each, all in the same frames
-  std::string notes;                      // how the path was chosen, what to look at
+  // A teleport (sweep): from frame teleport_frame on (0: none) every walker plays the rest of the
+  // clip as placed from `teleport_to` instead (the root and the feet jump there at once). The
+  // evaluation's contact phases end at the cut.
+  size_t teleport_frame = 0;
+  PlacementOptions teleport_to;
+  std::string notes;  // how the path was chosen, what to look at
 };
 
 struct ConfigurationResult {
@@ -106,6 +112,16 @@ core::StatusOr<ScenarioResult> RunScenario(footfall::Client& client,
                                            const level::EmbreeDevice& device, const FootClip& clip,
                                            const ClipContacts& contacts, const ScenarioSpec& spec,
                                            const ReplayOptions& options);
+
+// Uploads `level` to the server as `level_id` (replacing a level of that id).
+core::Status UploadReplayLevel(footfall::Client& client, const ReplayLevel& level,
+                               const std::string& level_id);
+
+// RunScenario on a level already uploaded as `level_id` (spec.level_path is not read).
+core::StatusOr<ScenarioResult> RunScenarioOn(footfall::Client& client, const ReplayLevel& level,
+                                             const std::string& level_id, const FootClip& clip,
+                                             const ClipContacts& contacts, const ScenarioSpec& spec,
+                                             const ReplayOptions& options);
 
 // The ground profile under a walker's path for the plots: heights (IK layers) along the heading
 // line through the start, every `step_m`, from `from_m` to `to_m` (distance along the heading).

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -29,6 +30,7 @@
 #include "tests/replay/report.h"
 #include "tests/replay/scenarios.h"
 #include "tests/replay/server_process.h"
+#include "tests/replay/sweep.h"
 
 namespace footfall::replay {
 namespace {
@@ -115,6 +117,49 @@ void WriteScenario(const ScenarioResult& r, const FootClip& clip, const ClipCont
   for (ContactSource source : sources) WritePlots(r, clip, contacts, source, dir, png);
 }
 
+// --sweep: starts (or connects to) the server, runs the sweep, writes sweep.json, sweep.md and
+// the worst run's pictures (worst/). Exit 0 whether or not the targets are met (the quality test
+// judges them); 1 when the sweep cannot run.
+int RunSweepCommand(const std::string& data_dir, bool short_sweep, const std::string& binary,
+                    std::string address, const std::string& out_dir, bool png,
+                    const std::function<void(SweepOptions*)>& adjust) {
+  SweepOptions options = DefaultSweep(data_dir, short_sweep);
+  adjust(&options);
+  options.replay.progress = [](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  };
+  std::unique_ptr<ServerProcess> server;
+  if (address.empty()) {
+    auto started = ServerProcess::Start(binary.empty() ? DefaultServerBinary() : fs::path(binary));
+    if (!started.ok()) return Fail(started.status().message());
+    server = std::move(*started);
+    address = server->address();
+  }
+  auto client = footfall::Client::Connect(address);
+  if (!client.ok()) return Fail("connect " + address + ": " + client.status().ToString());
+  level::EmbreeDevice device;
+  const fs::path out(out_dir);
+  fs::create_directories(out);
+  std::printf("sweep: %zu clips x %zu levels x %zu paths (+ variants) on %s\n",
+              options.clips.size(), options.levels.size(), options.paths, address.c_str());
+  auto result = RunSweep(
+      **client, device, options,
+      [&](const ScenarioResult& worst, const FootClip& clip, const ClipContacts& contacts) {
+        fs::remove_all(out / "worst");
+        WriteScenario(worst, clip, contacts, out / "worst", png, false, options.replay.sources);
+      });
+  if (!result.ok()) return Fail(result.status().message());
+  WriteText(out / "sweep.json", SweepJson(*result).dump(2) + "\n");
+  WriteText(out / "sweep.md", SweepMarkdown(*result));
+  std::vector<std::string> misses;
+  const bool met = SweepMeetsTargets(*result, &misses);
+  std::printf("sweep: %zu runs in %.0f s; targets %s; wrote %s\n", result->runs.size(),
+              result->seconds, met ? "met" : "missed", (out / "sweep.md").c_str());
+  for (const std::string& m : misses) std::printf("  missed: %s\n", m.c_str());
+  return 0;
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{
       "footfall-replay: replay a motion-capture clip over a level through a real footfall server "
@@ -122,8 +167,14 @@ int Main(int argc, char** argv) {
       "every solver configuration, with plots"};
   std::string level_path;
   std::string bvh_path = fs::path(FOOTFALL_DATA_DIR) / "mocap" / "cmu_131_01_walk.bvh";
-  std::string joints = "Hips,LeftAnkle,LeftToe,RightAnkle,RightToe";
-  float unit_scale = 1.0f;
+  std::string joints = "auto";
+  float unit_scale = 0.0f;
+  bool keep_inserted_pose = false;
+  bool sweep = false, sweep_short = false, sweep_no_variants = false;
+  std::string sweep_clip, sweep_level, sweep_variant;
+  int sweep_path = -1;
+  size_t sweep_paths = 3;
+  uint32_t sweep_seed = 1;
   float toe_height_m = 0.03f;
   std::string start_text = "1,0,0";
   float heading_deg = 0.0f;
@@ -147,10 +198,29 @@ int Main(int argc, char** argv) {
 
   app.add_option("--level", level_path, "level file (.obj, .gltf, .glb); default: the demo level");
   app.add_option("--bvh", bvh_path, "BVH clip")->capture_default_str();
-  app.add_option("--joints", joints, "HIPS,LEFT_ANKLE,LEFT_TOE,RIGHT_ANKLE,RIGHT_TOE joint names")
+  app.add_option("--joints", joints,
+                 "HIPS,LEFT_ANKLE,LEFT_TOE,RIGHT_ANKLE,RIGHT_TOE joint names, or auto (detected "
+                 "from common names: LeftFoot, LeftAnkle, LeftToeBase, mixamorig:LeftFoot, ...)")
       ->capture_default_str();
-  app.add_option("--unit-scale", unit_scale, "meters per clip unit (cgspeed CMU files: 0.056444)")
+  app.add_option("--unit-scale", unit_scale,
+                 "meters per clip unit; 0: detected from the leg length (meters, cm, inches, mm, "
+                 "the cgspeed CMU files' 0.056444)")
       ->capture_default_str();
+  app.add_flag("--keep-inserted-pose", keep_inserted_pose,
+               "replay an inserted T-pose first frame too (by default it is skipped)");
+  app.add_flag("--sweep", sweep,
+               "every clip of DATA/mocap x every level (real and generated) x random paths, "
+               "both contact sources: sweep.json, sweep.md and the worst run's pictures");
+  app.add_flag("--sweep-short", sweep_short,
+               "the short sweep of the quality test (2 clips, 4 terrains, 2 paths)");
+  app.add_option("--sweep-clip", sweep_clip, "only this clip (file stem)");
+  app.add_option("--sweep-level", sweep_level, "only this level (name in sweep.md)");
+  app.add_option("--sweep-path", sweep_path, "only this path index");
+  app.add_option("--sweep-variant", sweep_variant,
+                 "only this variant: base, from_frame_0, teleport");
+  app.add_option("--sweep-paths", sweep_paths, "paths per clip and level")->capture_default_str();
+  app.add_option("--sweep-seed", sweep_seed, "seed of the random paths")->capture_default_str();
+  app.add_flag("--sweep-no-variants", sweep_no_variants, "no from_frame_0 / teleport runs");
   app.add_option("--toe-height", toe_height_m, "toe base above the sole, meters (clip.h)")
       ->capture_default_str();
   app.add_option("--frames", frames_text, "BEGIN:END frame range of the clip (default: all)");
@@ -197,12 +267,41 @@ int Main(int argc, char** argv) {
     return 0;
   }
 
+  if (sweep) {
+    return RunSweepCommand(data_dir, sweep_short, server_binary, server_address, out_dir, !no_png,
+                           [&](SweepOptions* o) {
+                             o->only_clip = sweep_clip;
+                             o->only_level = sweep_level;
+                             o->only_path = sweep_path;
+                             o->only_variant = sweep_variant;
+                             if (!sweep_short) o->paths = sweep_paths;
+                             o->seed = sweep_seed;
+                             o->variants = !sweep_no_variants;
+                             if (contact == "derived")
+                               o->replay.sources = {ContactSource::kDerived};
+                             if (contact == "curve") o->replay.sources = {ContactSource::kCurve};
+                           });
+  }
+
   // The clip.
   ClipOptions clip_options;
-  const std::vector<std::string> names = Split(joints, ',');
-  if (names.size() != 5) return Fail("--joints needs five names: HIPS,LA,LT,RA,RT");
-  clip_options.joints = {names[0], names[1], names[2], names[3], names[4]};
-  clip_options.unit_scale = unit_scale;
+  auto bvh = synthetic ? core::StatusOr<BvhClip>(BvhClip{}) : LoadBvhFile(bvh_path);
+  if (!bvh.ok()) return Fail(bvh.status().message());
+  if (joints == "auto" && !synthetic) {
+    auto detected = DetectClipJoints(*bvh, fs::path(bvh_path).filename().string());
+    if (!detected.ok()) return Fail(detected.status().message());
+    clip_options.joints = *detected;
+  } else if (!synthetic) {
+    const std::vector<std::string> names = Split(joints, ',');
+    if (names.size() != 5) return Fail("--joints needs five names: HIPS,LA,LT,RA,RT, or auto");
+    clip_options.joints = {names[0], names[1], names[2], names[3], names[4]};
+  }
+  clip_options.unit_scale =
+      unit_scale > 0.0f || synthetic ? unit_scale : DetectUnitScale(*bvh, clip_options.joints);
+  if (!synthetic && !keep_inserted_pose &&
+      FirstFrameIsInsertedPose(*bvh, clip_options.joints, clip_options.unit_scale)) {
+    clip_options.first_frame = 1;
+  }
   clip_options.toe_height_m = toe_height_m;
   if (!frames_text.empty()) {
     const std::vector<std::string> range = Split(frames_text, ':');
@@ -214,8 +313,6 @@ int Main(int argc, char** argv) {
   if (synthetic) {
     clip = MakeSyntheticWalk(8.0);
   } else {
-    auto bvh = LoadBvhFile(bvh_path);
-    if (!bvh.ok()) return Fail(bvh.status().message());
     auto made = MakeFootClip(*bvh, fs::path(bvh_path).filename().string(), clip_options);
     if (!made.ok()) return Fail(made.status().message());
     clip = std::move(*made);
