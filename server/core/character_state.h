@@ -4,6 +4,7 @@
 // frame: nothing is smoothed and nothing is locked yet.
 #pragma once
 
+#include <array>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/vec3.hpp>
 #include <vector>
@@ -41,6 +42,13 @@ struct FootState {
   glm::vec3 previous_ankle{0.0f};              // animated ankle of the last frame
   glm::vec3 previous_reference{0.0f};          // animated reference joint of the last frame
   glm::quat previous_rotation{1.0f, 0, 0, 0};  // animated ankle rotation of the last frame
+  bool derived_planted = false;                // derived contact was >= 0.5 (or held through a gap)
+  float derived_gap_s = 0.0f;  // how long it has been below 0.5 while planted, seconds
+  float derived_age_s = 0.0f;  // how long the foot has been planted, seconds
+  std::array<glm::vec3, 3> previous_sole{};  // animated sole points of the last frame
+                                             // (contact.h ContactPoints: heel, ball, front)
+  std::array<glm::vec3, 3> before_sole{};    // and of the frame before it
+  float before_dt_s = 0.0f;                  // the step between those two; 0: unknown
 };
 
 // One character. Reset (all feet uninitialized, pelvis zero) when the foot count changes or a

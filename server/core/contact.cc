@@ -1,6 +1,7 @@
 #include "server/core/contact.h"
 
 #include <algorithm>
+#include <cmath>
 #include <glm/geometric.hpp>
 
 namespace footfall::core {
@@ -19,6 +20,26 @@ float DerivedContactWeight(float sole_height_m, std::optional<float> speed_mps,
   const float by_speed =
       1.0f - Smoothstep(settings.contact_speed_mps, settings.contact_release_speed_mps, *speed_mps);
   return by_height * by_speed;
+}
+
+float DerivedFootContact(const ContactPoints& points, const ContactPoints* previous, float dt_s,
+                         const ContactPoints* before, float dt_before_s, float fallback_speed_mps,
+                         float floor_y_m, const SolverSettings& settings) {
+  float contact = 0.0f;
+  for (size_t k = 0; k < kContactPoints; ++k) {
+    float speed = fallback_speed_mps;
+    if (previous != nullptr && dt_s > 0.0f) {
+      glm::vec3 v = (points[k] - (*previous)[k]) / dt_s;
+      if (before != nullptr && dt_before_s > 0.0f) {
+        // The slope at this frame of the parabola through the three samples.
+        const glm::vec3 v_before = ((*previous)[k] - (*before)[k]) / dt_before_s;
+        v += (v - v_before) * (dt_s / (dt_s + dt_before_s));
+      }
+      speed = std::sqrt(v.x * v.x + v.z * v.z);
+    }
+    contact = std::max(contact, DerivedContactWeight(points[k].y - floor_y_m, speed, settings));
+  }
+  return contact;
 }
 
 float ReachWeight(const glm::vec3& hip, const glm::vec3& target_ankle,

@@ -1,6 +1,8 @@
 // Contact and blend weights (seed III-D): how much of the ground correction a foot gets.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <glm/vec3.hpp>
 #include <optional>
 
@@ -36,6 +38,38 @@ float Smoothstep(float edge0, float edge1, float x);
 //                    height alone.
 float DerivedContactWeight(float sole_height_m, std::optional<float> speed_mps,
                            const SolverSettings& settings);
+
+// The animated sole points derived contact watches, world, meters: the heel (probe_heel_offset_m
+// behind the ankle), the ball (under the toe base; under the ankle without one) and the front
+// (probe_ball_offset_m ahead of the ankle), each foot_height_m (ball: toe_height_m) under its
+// joint along the foot's up.
+inline constexpr size_t kContactPoints = 3;
+using ContactPoints = std::array<glm::vec3, kContactPoints>;
+
+// A foot's derived contact: the largest DerivedContactWeight over its sole points, each with its
+// height above `floor_y_m` (the animation's floor, world Y: SolveCharacter takes the root's height,
+// or the ground under the capsule while the root is more than kAirborneHeight_m above it) and its
+// horizontal speed since `previous` (nullptr or dt_s <= 0: `fallback_speed_mps`, which the solver
+// sets to the root's vertical speed: a falling character's feet fall with it). A foot is in
+// contact where one of its points is low and still: a heel strike, a flat stance and a toe-off
+// alike; a swing foot brushing low over the floor moves too fast.
+//
+// The speed of a point is its second-order backward difference when two earlier frames are known
+// (`before`, `dt_before_s`: the frame before `previous` and its step): as good an estimate of the
+// speed at this frame as a central difference, without the half-frame lag of a first-order one.
+float DerivedFootContact(const ContactPoints& points, const ContactPoints* previous, float dt_s,
+                         const ContactPoints* before, float dt_before_s, float fallback_speed_mps,
+                         float floor_y_m, const SolverSettings& settings);
+
+// Derived contact of a young stance (planted for less than kYoungStance_s) holds through a dip
+// below 0.5 shorter than kMaxContactGap_s: a heel strike's rebound splits no stance, so no lock is
+// taken twice. An older stance ends at once (a lift-off is not delayed), seconds.
+inline constexpr float kMaxContactGap_s = 0.02f;
+inline constexpr float kYoungStance_s = 1e9f;
+
+// A root this far above the ground under its capsule is airborne: its feet are measured against
+// that ground, not against the root, meters.
+inline constexpr float kAirborneHeight_m = 0.1f;
 
 // Reach taper: 1 while the leg can reach `target_ankle` (within the slack above), falling
 // smoothly to 0 at kReachFadeFraction * leg_length_m past the reach, so a target the leg cannot

@@ -17,6 +17,8 @@ namespace footfall::core {
 inline constexpr glm::vec3 kUp{0.0f, 1.0f, 0.0f};
 // A foot's forward in its own (local) frame.
 inline constexpr glm::vec3 kFootForwardLocal{0.0f, 0.0f, 1.0f};
+// A foot's up, out of the sole, in its own (local) frame.
+inline constexpr glm::vec3 kFootUpLocal{0.0f, 1.0f, 0.0f};
 // A foot's local lateral axis (+Y x +Z): a positive turn about it pitches the toes down.
 inline constexpr glm::vec3 kFootLateralLocal{1.0f, 0.0f, 0.0f};
 

@@ -64,8 +64,8 @@ FootLockResult StepFootLock(const SolverSettings& settings, const FootLockInput&
 
   // A lock is taken only on a foot measured still over the last frame: never on a first frame
   // (a T-pose, a spawn), whose next frame may put the animated foot anywhere.
-  const bool measured_still = input.reference_speed_mps >= 0.0f &&
-                              input.reference_speed_mps < settings.contact_release_speed_mps;
+  const bool measured_still =
+      input.reference_speed_mps >= 0.0f && input.reference_speed_mps < kMaxLockSpeed_mps;
   if (settings.foot_lock && !state->locked && !released_now && state->lock_armed &&
       input.grounded && input.contact >= kLockContact && measured_still) {
     state->locked = true;

@@ -27,6 +27,9 @@ struct FootLockInput {
 // A foot released by drift may lock again once its animated reference joint has been slower than
 // contact_speed_mps for this long (a new stance within the old one: the capture shuffled).
 inline constexpr float kRelockStillTime_s = 0.1f;
+// A foot whose animated reference joint moved faster than this over the last frame is not taken
+// as planted by the lock (a pose that jumps less than a discontinuity, continuity.h), m/s.
+inline constexpr float kMaxLockSpeed_mps = 2.0f;
 
 struct FootLockResult {
   glm::vec3 goal_position{0.0f};  // world, meters: the reference target to use this frame
@@ -39,8 +42,8 @@ struct FootLockResult {
 
 // One frame of the lock state machine of one foot (`state` is that foot's FootState):
 //   lock     when settings.foot_lock, the foot is armed, grounded, its contact reaches
-//            kLockContact and its speed over the last frame is known and below
-//            contact_release_speed_mps (so never on the first frame of a stream or after a reset).
+//            kLockContact and its speed over the last frame is known and below kMaxLockSpeed_mps
+//            (so never on the first frame of a stream or after a reset).
 //            The pin is this frame's goal (the live target, or the blend in progress), so taking a
 //            lock never moves the foot.
 //   release  when the contact falls below kUnlockContact (lift-off), or the animated reference

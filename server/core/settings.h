@@ -58,11 +58,15 @@ struct SolverSettings {
   // higher than this above the animated sole (a capsule ray hit this far above the root) is a
   // ceiling or an overhang, not ground, and the ray is re-cast from under it.
   float step_max_height_m = 0.45f;
-  bool plant_prediction = true;            // predict where swinging feet land
-  float contact_height_m = 0.04f;          // [0, 1] m, full derived contact up to this sole height
-  float contact_release_height_m = 0.12f;  // (contact_height_m, 2] m, none from this one on
-  float contact_speed_mps = 0.35f;  // [0, 20] m/s, full derived contact up to this foot speed
-  float contact_release_speed_mps = 1.2f;  // (contact_speed_mps, 50] m/s, none from this one on
+  bool plant_prediction = true;  // predict where swinging feet land
+  // Derived contact (contact.h): a sole point (heel, ball, front) is down while it is at most
+  // contact_height_m above the animation's floor and moves horizontally at most
+  // contact_speed_mps, not down from the release values on, smoothstep between; the foot's
+  // contact is its most planted point's.
+  float contact_height_m = 0.03f;          // [0, 1] m, full derived contact up to this sole height
+  float contact_release_height_m = 0.05f;  // (contact_height_m, 2] m, none from this one on
+  float contact_speed_mps = 0.2f;  // [0, 20] m/s, full derived contact up to this point speed
+  float contact_release_speed_mps = 0.4f;  // (contact_speed_mps, 50] m/s, none from this one on
   float capsule_radius_m = 0.3f;           // (0, 2] m, the capsule footprint and least look-ahead
   float step_look_ahead_s = 0.25f;         // [0, 2] s of travel at the current speed
   // (0, 3] m hip to sole, fully stretched: the hip is estimated at root + up * leg_length_m,

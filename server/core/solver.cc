@@ -111,12 +111,45 @@ struct FootWork {
   float ground_factor = 0.0f;  // grounded, or held by a pin
   float base_weight = 0.0f;    // contact * ground_factor (before the reach taper)
   bool locked = false;
-  bool lock_taken = false;  // this frame
-  int plant_ray = -1;       // index in the plant batch
+  bool lock_taken = false;      // this frame
+  ContactPoints sole_points{};  // animated, world (derived contact)
+  int plant_ray = -1;           // index in the plant batch
   float plant_time_s = 0.0f;
 };
 
 glm::vec3 Horizontal(const glm::vec3& v) { return {v.x, 0.0f, v.z}; }
+
+// Hysteresis of derived contact on a stream (contact.h kMaxContactGap_s): a young stance whose
+// contact dips below 0.5 for less than kMaxContactGap_s stays planted (its contact held at 0.5).
+void HoldDerivedContact(float dt_s, FootState* fs, float* contact) {
+  if (*contact >= 0.5f) {
+    fs->derived_age_s = fs->derived_planted ? fs->derived_age_s + dt_s : 0.0f;
+    fs->derived_planted = true;
+    fs->derived_gap_s = 0.0f;
+    return;
+  }
+  if (!fs->derived_planted) return;
+  fs->derived_gap_s += dt_s;
+  fs->derived_age_s += dt_s;
+  if (dt_s > 0.0f && fs->derived_age_s < kYoungStance_s && fs->derived_gap_s < kMaxContactGap_s) {
+    *contact = 0.5f;
+  } else {
+    fs->derived_planted = false;
+  }
+}
+
+ContactPoints AnimatedSolePoints(const FootInput& foot, const SolverSettings& settings) {
+  const glm::quat& r = foot.ankle_rotation;
+  const glm::vec3 up = r * kFootUpLocal;
+  ContactPoints p;
+  p[0] = foot.ankle_position +
+         r * glm::vec3(0.0f, -settings.foot_height_m, -settings.probe_heel_offset_m);
+  p[1] = foot.toe_position.has_value() ? *foot.toe_position - up * settings.toe_height_m
+                                       : foot.ankle_position - up * settings.foot_height_m;
+  p[2] = foot.ankle_position +
+         r * glm::vec3(0.0f, -settings.foot_height_m, settings.probe_ball_offset_m);
+  return p;
+}
 
 // The ankle target for a reference-joint target and a final foot rotation: the ankle itself for
 // the ankle algorithm; for toes the toe base target carries the ankle by the animated
@@ -436,6 +469,16 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
                    ik_view ? hits.span(ik_view_base, body_rays) : std::span<GroundHit>(),
                    look_ahead ? &hits[ahead_index] : nullptr, &out->ground);
 
+  // The animation's floor: the root, unless it is airborne over the ground under its capsule.
+  float floor_y = input.root_position.y;
+  if (out->ground.grounded) {
+    float body_top = -std::numeric_limits<float>::infinity();
+    for (size_t k = 0; k < body_rays; ++k) {
+      if (hits[body_base + k].hit) body_top = std::max(body_top, hits[body_base + k].point.y);
+    }
+    if (floor_y > body_top + kAirborneHeight_m) floor_y = body_top;
+  }
+
   // Phase 3: each foot's live solution, contact and lock.
   for (size_t i = 0; i < foot_count; ++i) {
     const FootInput& foot = input.feet[i];
@@ -484,34 +527,28 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
 
     FootState* fs = state != nullptr ? &state->feet[i] : nullptr;
     w.history = continuous && fs != nullptr && fs->initialized;
-    // The animated foot's speed for derived contact, measured over the last frame on a stream:
-    // of its reference joint (the toe base stays put at heel-off while the ankle rises), less
-    // the root's vertical velocity (a planted foot carried up a slope by the character
-    // controller rises with the root). Without history the root's vertical speed stands in for
-    // it (a jumping or falling character's feet move with it, while its horizontal speed says
-    // nothing: a planted foot is still as the body passes).
-    float speed = std::abs(input.root_velocity_mps.y);
+    // The reference joint's speed over the last frame (the lock's stillness test), less the
+    // root's vertical velocity (a planted foot carried up a slope by the character controller
+    // rises with the root); unknown without history.
     float reference_speed = -1.0f;
     if (w.history) {
       const glm::vec3 velocity = (w.reference - fs->previous_reference) / dt;
-      speed = glm::length(velocity - glm::vec3(0.0f, input.root_velocity_mps.y, 0.0f));
-      reference_speed = speed;
+      reference_speed = glm::length(velocity - glm::vec3(0.0f, input.root_velocity_mps.y, 0.0f));
       w.vertical_speed_mps = (foot.ankle_position.y - fs->previous_ankle.y) / dt;
     }
+    w.sole_points = AnimatedSolePoints(foot, settings);
     if (foot.contact_weight.has_value()) {
       w.contact_given = true;
       w.contact = std::clamp(*foot.contact_weight, 0.0f, 1.0f);
     } else if (grounded) {
-      // The sole's height over what it may stand on: the ground under the foot, or the floor
-      // the animation stands on (the root's, or the body ground under it when the root is
-      // higher: a jump), whichever is higher. So a foot the animation puts on its floor is in
-      // contact over a lower tread or a falling slope, where the ground under it is far below.
-      float height = w.sole_height_m;
-      if (out->ground.grounded) {
-        const float floor_y = std::min(input.root_position.y, out->ground.ground_height_m);
-        height = std::min(height, w.animated_sole_y - floor_y);
-      }
-      w.contact = DerivedContactWeight(height, speed, settings);
+      // Against the animation's own floor (the root), never the level's ground: a foot the
+      // animation plants is in contact over a dip, a lower tread or a falling slope alike.
+      const bool two_back = w.history && fs->before_dt_s > 0.0f;
+      w.contact = DerivedFootContact(w.sole_points, w.history ? &fs->previous_sole : nullptr, dt,
+                                     two_back ? &fs->before_sole : nullptr,
+                                     two_back ? fs->before_dt_s : 0.0f,
+                                     std::abs(input.root_velocity_mps.y), floor_y, settings);
+      if (fs != nullptr) HoldDerivedContact(w.history ? dt : 0.0f, fs, &w.contact);
     } else {
       w.contact = 0.0f;
     }
@@ -694,6 +731,9 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
       fs->previous_ankle = foot.ankle_position;
       fs->previous_reference = w.reference;
       fs->previous_rotation = foot.ankle_rotation;
+      fs->before_sole = fs->previous_sole;
+      fs->before_dt_s = w.history ? dt : 0.0f;
+      fs->previous_sole = w.sole_points;
     }
 
     if (settings.plant_prediction && !w.locked && w.contact < kSwingContact) {

@@ -60,11 +60,11 @@ std::vector<BadField> BadFields() {
       {"step_max_height_m", [](SolverSettings& s) { s.step_max_height_m = 0.05f; }, "0.05"},
       {"step_max_height_m", [](SolverSettings& s) { s.step_max_height_m = 2.1f; }, "2.1"},
       {"contact_height_m", [](SolverSettings& s) { s.contact_height_m = kNan; }, "nan"},
-      {"contact_release_height_m", [](SolverSettings& s) { s.contact_release_height_m = 0.04f; },
-       "0.04"},
+      {"contact_release_height_m", [](SolverSettings& s) { s.contact_release_height_m = 0.03f; },
+       "0.03"},
       {"contact_speed_mps", [](SolverSettings& s) { s.contact_speed_mps = 21.0f; }, "21"},
-      {"contact_release_speed_mps", [](SolverSettings& s) { s.contact_release_speed_mps = 0.3f; },
-       "0.3"},
+      {"contact_release_speed_mps", [](SolverSettings& s) { s.contact_release_speed_mps = 0.2f; },
+       "0.2"},
       {"capsule_radius_m", [](SolverSettings& s) { s.capsule_radius_m = 0.0f; }, "0"},
       {"step_look_ahead_s", [](SolverSettings& s) { s.step_look_ahead_s = -0.5f; }, "-0.5"},
       {"leg_length_m", [](SolverSettings& s) { s.leg_length_m = 3.5f; }, "3.5"},
@@ -95,7 +95,7 @@ TEST(SettingsTest, PairedRangesNameTheirLowerField) {
   settings = SolverSettings{};
   settings.contact_height_m = 0.5f;  // now above the release height
   EXPECT_EQ(settings.Validate("settings.").message(),
-            "settings.contact_release_height_m is 0.12 (must be within (0.5, 2], above "
+            "settings.contact_release_height_m is 0.05 (must be within (0.5, 2], above "
             "contact_height_m)");
 }
 

@@ -34,15 +34,15 @@ TEST(WeightsTest, TheGivenContactCurveIsTheWeight) {
 }
 
 TEST(WeightsTest, WithoutACurveContactFollowsTheSoleHeightSmoothly) {
-  // Full contact up to contact_height_m (0.04), none from contact_release_height_m (0.12),
-  // smoothstep between: 0.5 in the middle.
+  // Full contact up to contact_height_m (0.03), none from contact_release_height_m (0.05),
+  // smoothstep between: 0.5 in the middle. (The flat foot's heel, ball and front hover alike.)
   AnalyticGround ground;
   ground.AddFloor(0.0f);
   for (const auto& [hover, expected] : std::vector<std::pair<float, float>>{{-0.05f, 1.0f},
                                                                             {0.02f, 1.0f},
-                                                                            {0.04f, 1.0f},
-                                                                            {0.08f, 0.5f},
-                                                                            {0.12f, 0.0f},
+                                                                            {0.03f, 1.0f},
+                                                                            {0.04f, 0.5f},
+                                                                            {0.05f, 0.0f},
                                                                             {0.3f, 0.0f}}) {
     const std::vector<core::FootInput> feet = {
         FootAbove(ground, 0.1f, 0, 0, hover, /*contact=*/std::nullopt)};
@@ -54,23 +54,26 @@ TEST(WeightsTest, WithoutACurveContactFollowsTheSoleHeightSmoothly) {
 
 TEST(WeightsTest, OnAStreamContactAlsoFollowsTheAnimatedFootSpeed) {
   // A foot on the ground moving at a steady speed (second frame: speed known). Full contact up
-  // to contact_speed_mps (0.35), none from contact_release_speed_mps (1.2).
+  // to contact_speed_mps (0.2), none from contact_release_speed_mps (0.4).
   AnalyticGround ground;
   ground.AddFloor(0.0f);
   SolverSettings settings = AnkleSettings();
   settings.smoothing_hz = 0.0f;  // read the contact itself
   settings.foot_lock = false;
   for (const auto& [speed, expected] : std::vector<std::pair<float, float>>{
-           {0.0f, 1.0f}, {0.3f, 1.0f}, {0.775f, 0.5f}, {1.2f, 0.0f}, {3.0f, 0.0f}}) {
+           {0.0f, 1.0f}, {0.15f, 1.0f}, {0.3f, 0.5f}, {0.4f, 0.0f}, {3.0f, 0.0f}}) {
     core::CharacterState state;
     const float dt = 1.0f / 60.0f;
-    for (int frame = 0; frame < 2; ++frame) {
+    // The first frame has no speed (contact by height: planted); a planted foot's contact is
+    // held through a dip shorter than kMaxContactGap_s (one 60 Hz frame), so the speed's verdict
+    // shows from the third frame on.
+    for (int frame = 0; frame < 3; ++frame) {
       const float x = speed * dt * static_cast<float>(frame);
       const std::vector<core::FootInput> feet = {
           FootAbove(ground, x, 0, 0, 0.0f, /*contact=*/std::nullopt)};
       const core::FootOutput foot =
           Solve(ground, settings, Character(feet, {}, {}, frame * dt), &state).feet[0];
-      if (frame == 1) {
+      if (frame == 2) {
         EXPECT_NEAR(foot.contact_weight, expected, 1e-3f) << speed;
       }
     }

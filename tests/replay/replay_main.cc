@@ -77,7 +77,8 @@ int Fail(const std::string& message) {
 void WriteFramesCsv(const ScenarioResult& r, const ClipContacts& contacts, const fs::path& path) {
   std::string csv =
       "configuration,source,walker,frame,foot,clip_contact,heel_down,ball_down,weight,locked,"
-      "grounded,ankle_x,ankle_y,ankle_z,heel_y,heel_ground_y,ball_y,ball_ground_y,tip_y,"
+      "grounded,server_contact,ankle_x,ankle_y,ankle_z,heel_y,heel_ground_y,ball_y,ball_ground_y,"
+      "tip_y,"
       "tip_ground_y,deepest_m,"
       "lowest_gap_m,sliding_m,pelvis_y,root_y\n";
   for (const ConfigurationResult& c : r.configurations) {
@@ -89,13 +90,14 @@ void WriteFramesCsv(const ScenarioResult& r, const ClipContacts& contacts, const
           const FootSample& s = t.feet[f][foot];
           const FootContacts& fc = contacts.feet[foot];
           csv += fmt::format(
-              "{},{},{},{},{},{},{},{},{:.3f},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},"
+              "{},{},{},{},{},{},{},{},{:.3f},{},{},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:."
+              "4f},"
               "{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n",
               c.name, ContactSourceName(c.source), w, f, foot == kLeft ? "L" : "R",
               int(fc.contact[f]), int(fc.heel_down[f]), int(fc.ball_down[f]), s.position_weight,
-              int(s.locked), int(s.grounded), s.ankle_m.x, s.ankle_m.y, s.ankle_m.z,
-              s.sole_m[kHeel].y, s.ground_y_m[kHeel], s.sole_m[kBall].y, s.ground_y_m[kBall],
-              s.sole_m[kTip].y, s.ground_y_m[kTip], values[f].deepest_m[foot],
+              int(s.locked), int(s.grounded), s.contact_weight, s.ankle_m.x, s.ankle_m.y,
+              s.ankle_m.z, s.sole_m[kHeel].y, s.ground_y_m[kHeel], s.sole_m[kBall].y,
+              s.ground_y_m[kBall], s.sole_m[kTip].y, s.ground_y_m[kTip], values[f].deepest_m[foot],
               values[f].lowest_gap_m[foot], values[f].sliding_m[foot], t.pelvis_offset_m[f].y,
               r.walks[w].frames[f].root_m.y);
         }
