@@ -87,6 +87,8 @@ void EncodeNested(const PoseFrame& frame, const Frame& f, pb::PoseFrame* out) {
       Set(f.Ori(foot.ankle_rotation), pf->mutable_ankle_rotation());
       if (foot.toe_position) Set(f.Pos(*foot.toe_position), pf->mutable_toe_position());
       if (foot.contact_weight) pf->set_contact_weight(*foot.contact_weight);
+      if (foot.hip_position) Set(f.Pos(*foot.hip_position), pf->mutable_hip_position());
+      if (foot.leg_length_m) pf->set_leg_length_m(*foot.leg_length_m);
     }
     if (c.settings) ToProto(*c.settings, pc->mutable_settings());
   }
@@ -105,6 +107,19 @@ void EncodePacked(const PoseFrame& frame, const Frame& f, pb::PoseFrame* out) {
   uint32_t* counts = p->mutable_feet_counts()->mutable_data();
   float* roots = p->mutable_roots()->mutable_data();
   float* feet = p->mutable_feet()->mutable_data();
+  // Hips and leg lengths travel only when some foot has them (NaN for the others).
+  bool any_hip = false, any_leg = false;
+  for (const CharacterPose& c : frame.characters) {
+    for (const FootPose& foot : c.feet) {
+      any_hip = any_hip || foot.hip_position.has_value();
+      any_leg = any_leg || foot.leg_length_m.has_value();
+    }
+  }
+  p->mutable_hip_positions()->Resize(any_hip ? static_cast<int>(3 * total_feet) : 0, kNaN);
+  p->mutable_leg_lengths_m()->Resize(any_leg ? static_cast<int>(total_feet) : 0, kNaN);
+  float* hips = p->mutable_hip_positions()->mutable_data();
+  float* legs = p->mutable_leg_lengths_m()->mutable_data();
+  size_t foot_index = 0;
   for (size_t i = 0; i < n; ++i) {
     const CharacterPose& c = frame.characters[i];
     ids[i] = c.character_id;
@@ -129,6 +144,12 @@ void EncodePacked(const PoseFrame& frame, const Frame& f, pb::PoseFrame* out) {
       }
       feet[10] = foot.contact_weight ? *foot.contact_weight : kNaN;
       feet += kFootFloats;
+      if (any_hip) {
+        const Vec3 h = foot.hip_position ? f.Pos(*foot.hip_position) : Vec3{kNaN, kNaN, kNaN};
+        hips[3 * foot_index] = h.x, hips[3 * foot_index + 1] = h.y, hips[3 * foot_index + 2] = h.z;
+      }
+      if (any_leg) legs[foot_index] = foot.leg_length_m ? *foot.leg_length_m : kNaN;
+      ++foot_index;
     }
   }
 }

@@ -41,6 +41,10 @@ constexpr float kMaxPlantTime_s = 1.0f;
 // A heel lift below this (sine of ~0.3 degrees, 1 mm at the heel) is a flat foot.
 constexpr float kMinHeelLiftSin = 0.005f;
 
+// The pelvis comes down this much more than a given hip strictly needs, so that its smoothing
+// leaves the reach clamp little to do, meters.
+constexpr float kReachMargin_m = 0.005f;
+
 constexpr size_t kStackRays = 64;
 constexpr size_t kStackFeet = 8;
 
@@ -272,16 +276,57 @@ void CastWithCeilingRule(const GroundQuery& ground, std::span<GroundRay> rays,
   }
 }
 
-// Pelvis target (<= 0, meters along Y): lowered by what the lowest planted foot needs.
+// The reach of a foot's leg from its hip to its ankle, meters (FootInput.leg_length_m).
+float LegReach(const FootInput& foot, const SolverSettings& settings) {
+  return foot.leg_length_m.value_or(settings.leg_length_m - settings.foot_height_m);
+}
+
+// How far the hip at `hip` must come down (>= 0, meters) for an ankle target `target` to lie
+// within `reach` of it; straight down, the whole height difference when the target is farther
+// than `reach` sideways.
+float DropToReach(const glm::vec3& hip, const glm::vec3& target, float reach) {
+  const glm::vec3 d = target - hip;
+  const float side2 = d.x * d.x + d.z * d.z;
+  const float below = -d.y;
+  if (side2 >= reach * reach) return std::max(0.0f, below);
+  return std::max(0.0f, below - std::sqrt(reach * reach - side2));
+}
+
+// Pelvis target (<= 0, meters along Y): lowered by what the lowest planted foot needs: its drop
+// below the animated ankle (the leg keeps the bend the animation gave it), and for a foot whose
+// hip is given at least what brings its target within the leg's reach (less kReachMargin_m).
 float PelvisTarget(const SolverSettings& settings, std::span<const FootWork> work,
                    std::span<const FootInput> feet) {
   if (!settings.pelvis) return 0.0f;
   float need = 0.0f;
   for (size_t i = 0; i < work.size(); ++i) {
-    const float drop = feet[i].ankle_position.y - work[i].goal_position.y;
+    float drop = feet[i].ankle_position.y - work[i].goal_position.y;
+    if (feet[i].hip_position.has_value()) {
+      drop = std::max(drop, DropToReach(*feet[i].hip_position, work[i].goal_position,
+                                        LegReach(feet[i], settings) - kReachMargin_m));
+    }
     need = std::max(need, work[i].base_weight * std::max(0.0f, drop));
   }
   return -std::min(need, settings.pelvis_max_offset_m);
+}
+
+// How far (s in [0, 1]) the way from `animated` (the animated ankle moved with the pelvis, within
+// the leg's reach by construction) to `target` can go and stay within `reach` of `hip`: 1 when
+// the target is reachable. The answer is then the target blended back toward the animation by
+// 1 - s, position and rotation alike, so a target the leg cannot reach is never answered and the
+// foot keeps a pose between the animation's and the corrected one.
+float ReachableFraction(const glm::vec3& hip, const glm::vec3& animated, const glm::vec3& target,
+                        float reach) {
+  const glm::vec3 v = animated - hip;
+  const glm::vec3 u = target - animated;
+  const float r2 = reach * reach;
+  if (glm::dot(target - hip, target - hip) <= r2) return 1.0f;
+  const float vv = glm::dot(v, v);
+  if (vv >= r2) return 0.0f;  // the animation itself is stretched to the limit
+  // |v + s u| = reach, the root in (0, 1).
+  const float uu = glm::dot(u, u), uv = glm::dot(u, v);
+  const float s = (-uv + std::sqrt(std::max(0.0f, uv * uv - uu * (vv - r2)))) / uu;
+  return std::clamp(s, 0.0f, 1.0f);
 }
 
 void SolveGroundProbe(const SolverSettings& settings, const CharacterInput& input,
@@ -691,15 +736,27 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
       }
     }
     // Unsmoothed, the output is the goal of phase 3.
-    const glm::quat rotation =
+    glm::quat rotation =
         smooth_foot ? glm::normalize(ground_rotation * w.heel_lift) : w.goal_rotation;
-    const glm::vec3 position =
-        smooth_foot ? AnkleTarget(w, foot, settings, reference, ground_rotation, rotation)
-                    : w.goal_position;
+    glm::vec3 position = smooth_foot
+                             ? AnkleTarget(w, foot, settings, reference, ground_rotation, rotation)
+                             : w.goal_position;
 
-    const glm::vec3 blended = glm::mix(foot.ankle_position, position, w.base_weight);
-    const float ground_factor =
-        w.ground_factor * ReachWeight(hip, blended, foot.ankle_position, settings);
+    float ground_factor = w.ground_factor;
+    if (foot.hip_position.has_value()) {
+      // The leg's reach is known: the target never lies beyond it (the animated ankle, moved
+      // with the pelvis, lies within it too, so any blend of the two does).
+      const glm::vec3 animated = foot.ankle_position + out->pelvis_offset;
+      const float s = ReachableFraction(*foot.hip_position + out->pelvis_offset, animated, position,
+                                        LegReach(foot, settings));
+      if (s < 1.0f) {
+        position = glm::mix(animated, position, s);
+        rotation = glm::normalize(glm::slerp(foot.ankle_rotation, rotation, s));
+      }
+    } else {
+      const glm::vec3 blended = glm::mix(foot.ankle_position, position, w.base_weight);
+      ground_factor *= ReachWeight(hip, blended, foot.ankle_position, settings);
+    }
     const float weight_target = w.contact_given ? ground_factor : w.contact * ground_factor;
     float smoothed_weight = weight_target;
     float weight_rate = 0.0f;

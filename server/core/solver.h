@@ -35,6 +35,9 @@ struct FootInput {
   std::optional<glm::vec3> toe_position;    // meters; the toe-base joint (toes algorithm;
                                             // without it that foot uses the ankle algorithm)
   std::optional<float> contact_weight;      // [0, 1] animation curve; unset = derive
+  std::optional<glm::vec3> hip_position;    // meters; the animated hip joint (reach, pelvis)
+  std::optional<float> leg_length_m;        // (0, 3] m thigh + shin; unset: settings'
+                                            // leg_length_m - foot_height_m
 };
 
 struct CharacterInput {

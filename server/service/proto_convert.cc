@@ -11,6 +11,7 @@ namespace {
 
 constexpr float kDefaultRayLengthM = 1000.0f;
 constexpr size_t kRootFloats = 10;        // packed: position xyz, rotation xyzw, velocity xyz
+constexpr float kMaxLegLength_m = 3.0f;   // FootPose.leg_length_m, like SolverSettings'
 constexpr size_t kFootFloats = 11;        // packed: ankle xyz, rotation xyzw, toe xyz, weight
 constexpr size_t kFootAnswerFloats = 15;  // packed answer floats per foot (API.md)
 
@@ -82,6 +83,13 @@ bool CharacterIsValid(const DecodedCharacter& c, const Limits& limits) {
     if (foot.contact_weight && !(*foot.contact_weight >= 0.0f && *foot.contact_weight <= 1.0f)) {
       return false;
     }
+    if (foot.hip_position && !VecIsValid(*foot.hip_position, limits.max_coordinate_m)) {
+      return false;
+    }
+    if (foot.leg_length_m &&
+        !(*foot.leg_length_m > 0.0f && *foot.leg_length_m <= kMaxLegLength_m)) {
+      return false;
+    }
   }
   return true;
 }
@@ -113,6 +121,16 @@ std::string CheckCharacter(const DecodedCharacter& c, size_t index, const Limits
       const float w = *foot.contact_weight;
       if (!(w >= 0.0f && w <= 1.0f)) {
         e = fmt::format("{}.contact_weight is {} (must be within [0, 1])", fp, Describe(w));
+      }
+    }
+    if (e.empty() && foot.hip_position) {
+      e = CheckVec(*foot.hip_position, limits.max_coordinate_m, fp + ".hip_position");
+    }
+    if (e.empty() && foot.leg_length_m) {
+      const float l = *foot.leg_length_m;
+      if (!(l > 0.0f && l <= kMaxLegLength_m)) {
+        e = fmt::format("{}.leg_length_m is {} (must be within (0, {}])", fp, Describe(l),
+                        kMaxLegLength_m);
       }
     }
   }
@@ -152,6 +170,10 @@ void DecodeNested(const pb::PoseFrame& frame, DecodedFrame* d) {
       if (in.has_toe_position()) foot.toe_position = FromProto(in.toe_position());
       foot.contact_weight.reset();
       if (in.has_contact_weight()) foot.contact_weight = in.contact_weight();
+      foot.hip_position.reset();
+      if (in.has_hip_position()) foot.hip_position = FromProto(in.hip_position());
+      foot.leg_length_m.reset();
+      if (in.has_leg_length_m()) foot.leg_length_m = in.leg_length_m();
     }
     dc.input.feet = std::span<const core::FootInput>(d->feet.data() + next_foot, c.feet_size());
     next_foot += c.feet_size();
@@ -174,6 +196,18 @@ core::Status DecodePacked(const pb::PoseFrame& frame, DecodedFrame* d) {
   if (static_cast<size_t>(p.feet_size()) != total_feet * kFootFloats) {
     return core::InvalidArgument(fmt::format("packed.feet has {} floats (must be {} x {} feet)",
                                              p.feet_size(), kFootFloats, total_feet));
+  }
+  const bool hips = p.hip_positions_size() > 0;
+  if (hips && static_cast<size_t>(p.hip_positions_size()) != total_feet * 3) {
+    return core::InvalidArgument(
+        fmt::format("packed.hip_positions has {} floats (must be empty or 3 x {} feet)",
+                    p.hip_positions_size(), total_feet));
+  }
+  const bool legs = p.leg_lengths_m_size() > 0;
+  if (legs && static_cast<size_t>(p.leg_lengths_m_size()) != total_feet) {
+    return core::InvalidArgument(
+        fmt::format("packed.leg_lengths_m has {} floats (must be empty or 1 x {} feet)",
+                    p.leg_lengths_m_size(), total_feet));
   }
   d->feet.resize(total_feet);
   d->characters.resize(n);
@@ -200,6 +234,16 @@ core::Status DecodePacked(const pb::PoseFrame& frame, DecodedFrame* d) {
       if (!std::isnan(in[7])) foot.toe_position = glm::vec3(in[7], in[8], in[9]);
       foot.contact_weight.reset();
       if (!std::isnan(in[10])) foot.contact_weight = in[10];
+      const size_t k = next_foot + f;
+      foot.hip_position.reset();
+      if (hips && !std::isnan(p.hip_positions(static_cast<int>(3 * k)))) {
+        const float* h = p.hip_positions().data() + 3 * k;
+        foot.hip_position = glm::vec3(h[0], h[1], h[2]);
+      }
+      foot.leg_length_m.reset();
+      if (legs && !std::isnan(p.leg_lengths_m(static_cast<int>(k)))) {
+        foot.leg_length_m = p.leg_lengths_m(static_cast<int>(k));
+      }
     }
     dc.input.feet = std::span<const core::FootInput>(d->feet.data() + next_foot, dc.foot_count);
     next_foot += dc.foot_count;

@@ -10,6 +10,7 @@ footfall_add_test(footfall_core_tests
     ground_probe_test.cc
     ground_safety_test.cc
     pelvis_test.cc
+    reach_test.cc
     plant_prediction_test.cc
     settings_test.cc
     smoothing_test.cc

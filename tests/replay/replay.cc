@@ -63,8 +63,9 @@ footfall::UploadLevelRequest MakeUpload(const std::string& level_id, const Repla
 }
 
 // The engine's side of one frame: the animated pose of every walker.
-void FillPoseFrame(const std::vector<PlacedWalk>& walks, const ClipContacts& contacts, size_t f,
-                   ContactSource source, footfall::PoseFrame* frame) {
+void FillPoseFrame(const FootClip& clip, const std::vector<PlacedWalk>& walks,
+                   const ClipContacts& contacts, size_t f, ContactSource source,
+                   footfall::PoseFrame* frame) {
   frame->frame_id = f + 1;
   frame->time_s = walks.front().frames[f].time_s;
   frame->characters.resize(walks.size());
@@ -81,6 +82,9 @@ void FillPoseFrame(const std::vector<PlacedWalk>& walks, const ClipContacts& con
       fp.ankle_position = ToApi(p.feet[foot].ankle_m);
       fp.ankle_rotation = ToApi(p.feet[foot].rotation);
       fp.toe_position = ToApi(p.feet[foot].toe_m);
+      // The skeleton's hip joint and leg length: the engine knows both.
+      fp.hip_position = ToApi(p.feet[foot].hip_m);
+      fp.leg_length_m = clip.leg_length_m[foot];
       if (source == ContactSource::kCurve) {
         fp.contact_weight = contacts.feet[foot].curve[f];
       } else {
@@ -335,7 +339,7 @@ core::StatusOr<ScenarioResult> RunScenarioOn(footfall::Client& client, const Rep
       rtt_ms.reserve(n);
       for (size_t f = 0; f < n; ++f) {
         if (session) {
-          FillPoseFrame(result.walks, *contacts_used, f, source, &frame);
+          FillPoseFrame(clip, result.walks, *contacts_used, f, source, &frame);
           footfall::Status status;
           for (int attempt = 0;; ++attempt) {
             const auto sent = Clock::now();

@@ -93,6 +93,9 @@ struct FootPose {
   Quat ankle_rotation;  // animated ankle rotation, world (a foot's forward/up: see engine_frame.h)
   std::optional<Vec3> toe_position;     // animated toe-base joint, world; needed by kToes
   std::optional<float> contact_weight;  // animation contact curve 0..1; unset: server derives it
+  std::optional<Vec3> hip_position;     // animated hip joint, world: exact pelvis and reach
+  std::optional<float> leg_length_m;    // thigh + shin, meters in every engine frame (like the
+                                        // settings); unset: the settings' leg length
 };
 
 // One character's animated pose for this frame.
