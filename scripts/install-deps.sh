@@ -36,5 +36,8 @@ if ((${#missing[@]} == 0)); then
 fi
 echo "install-deps: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
-"${sudo_cmd[@]}" apt-get update -qq
-"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# Wait (up to 10 minutes) for another apt run to release the package lock, as on a fresh machine
+# whose first boot is still updating, instead of failing at once.
+apt_lock_wait=(-o DPkg::Lock::Timeout=600)
+"${sudo_cmd[@]}" apt-get "${apt_lock_wait[@]}" update -qq
+"${sudo_cmd[@]}" apt-get "${apt_lock_wait[@]}" install -y -qq --no-install-recommends "${missing[@]}"
