@@ -8,6 +8,7 @@ add_library(footfall_level STATIC
   obj_loader.cc
   gltf_loader.cc
   demo_level.cc
+  quote_input.cc
 )
 add_library(footfall::level ALIAS footfall_level)
 footfall_warnings(footfall_level)

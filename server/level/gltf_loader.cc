@@ -24,9 +24,12 @@
 #include <memory>
 #include <new>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <utility>
 #include <vector>
+
+#include "server/level/quote_input.h"
 
 namespace footfall::level {
 namespace {
@@ -69,6 +72,39 @@ bool IsImageFileName(const fs::path& path) {
       ".png", ".jpg", ".jpeg", ".ktx", ".ktx2", ".webp", ".basis", ".dds", ".gif", ".bmp", ".tga"};
   const std::string ext = Lower(path.extension().string());
   return std::find(kImageExtensions.begin(), kImageExtensions.end(), ext) != kImageExtensions.end();
+}
+
+// What a glTF library message (tinygltf, its JSON parser) may quote of the file: those messages
+// can carry a token of the file, which may be megabytes long.
+constexpr size_t kMaxLibraryMessageChars = 300;
+
+// The first bytes of a level file named .glb or .gltf, before the rest is read: a GLB starts with
+// the magic 'glTF'; a .gltf is JSON, whose first byte after whitespace (and a UTF-8 byte order
+// mark) is '{', or a GLB under a .gltf name.
+core::Status CheckGltfHead(std::string_view head, bool glb_name, const std::string& name,
+                           uint64_t file_bytes) {
+  const bool magic = head.size() >= 4 && head.compare(0, 4, "glTF") == 0;
+  if (glb_name) {
+    if (magic) return core::Status::Ok();
+    return core::InvalidArgument(name + ": not a GLB file (it does not start with 'glTF') " +
+                                 RefusedAfter(head.size(), file_bytes));
+  }
+  if (magic) return core::Status::Ok();
+  std::string_view rest = head;
+  if (rest.substr(0, 3) == "\xEF\xBB\xBF") rest.remove_prefix(3);
+  const size_t first = rest.find_first_not_of(" \t\r\n");
+  if (first != std::string_view::npos && rest[first] == '{') return core::Status::Ok();
+  if (first == std::string_view::npos && head.size() == file_bytes) {
+    return core::InvalidArgument(name + ": not a glTF file (it is empty or only whitespace)");
+  }
+  std::string found = "only whitespace";
+  if (first != std::string_view::npos) {
+    char byte[8];
+    std::snprintf(byte, sizeof byte, "0x%02x", static_cast<unsigned char>(rest[first]));
+    found = std::string("byte ") + byte;
+  }
+  return core::InvalidArgument(name + ": not a glTF file (JSON must start with '{', found " +
+                               found + ") " + RefusedAfter(head.size(), file_bytes));
 }
 
 // The 12-byte GLB header and every chunk header, against the real size, before tinygltf sees the
@@ -128,7 +164,7 @@ bool ExternalFileExists(const std::string& abs_filename, void* user) {
   const fs::path resolved = fs::weakly_canonical(fs::path(abs_filename), ec);
   if (ec || IsImageFileName(resolved) || !fs::is_regular_file(resolved, ec)) return false;
   if (!IsWithin(resolved, files->base_dir)) {
-    files->refusal = "'" + abs_filename + "' lies outside the glTF's folder";
+    files->refusal = "'" + QuoteInput(abs_filename) + "' lies outside the glTF's folder";
     return false;
   }
   return true;
@@ -143,7 +179,8 @@ bool ReadExternalFile(std::vector<unsigned char>* out, std::string* err,
     *err = "refused";
     return false;
   }
-  const core::Status status = ReadFileBytes(filepath, filepath, files->max_file_bytes, out);
+  const core::Status status =
+      ReadFileBytes(filepath, QuoteInput(filepath), files->max_file_bytes, out);
   if (!status.ok()) {
     files->over_limit |= status.code() == core::StatusCode::kResourceExhausted;
     files->refusal = status.message();
@@ -648,14 +685,18 @@ class GltfGeometry {
 core::StatusOr<tinygltf::Model> ParseModel(const fs::path& path, const std::string& name,
                                            const LoadLimits& limits) {
   std::string bytes;
-  if (core::Status s = ReadFileBytes(path, name, limits.max_file_bytes, &bytes); !s.ok()) {
+  const bool glb_name = Lower(path.extension().string()) == ".glb";
+  const ReadCheck check = [&](std::string_view read, size_t block_begin, uint64_t file_bytes) {
+    if (block_begin > 0) return core::Status::Ok();
+    return CheckGltfHead(read, glb_name, name, file_bytes);
+  };
+  if (core::Status s = ReadFileBytes(path, name, limits.max_file_bytes, &bytes, check); !s.ok()) {
     return s;
   }
   if (bytes.size() > std::numeric_limits<uint32_t>::max()) {
     return core::ResourceExhausted(name + ": glTF files over 4 GiB are not supported");
   }
-  const bool binary = Lower(path.extension().string()) == ".glb" ||
-                      (bytes.size() >= 4 && bytes.compare(0, 4, "glTF") == 0);
+  const bool binary = glb_name || (bytes.size() >= 4 && bytes.compare(0, 4, "glTF") == 0);
   if (binary) {
     if (core::Status s = ValidateGlb(bytes, name); !s.ok()) return s;
   }
@@ -683,15 +724,18 @@ core::StatusOr<tinygltf::Model> ParseModel(const fs::path& path, const std::stri
   } catch (const std::bad_alloc&) {
     return core::ResourceExhausted(name + ": out of memory while parsing");
   } catch (const std::exception& e) {
-    return core::InvalidArgument(name + ": " + e.what());
+    return core::InvalidArgument(name + ": " + QuoteInput(e.what(), kMaxLibraryMessageChars));
   }
   if (!ok) {
-    std::string message = name + ": " + (err.empty() ? "glTF parse failed" : OneLine(err));
+    std::string message =
+        name + ": " +
+        (err.empty() ? "glTF parse failed" : QuoteInput(OneLine(err), kMaxLibraryMessageChars));
     if (!files.refusal.empty()) message += " (" + files.refusal + ")";
     return files.over_limit ? core::ResourceExhausted(message) : core::InvalidArgument(message);
   }
   if (!warn.empty() || !err.empty()) {
-    spdlog::debug("{}: tinygltf: {} {}", name, OneLine(err), OneLine(warn));
+    spdlog::debug("{}: tinygltf: {} {}", name, QuoteInput(OneLine(err), kMaxLibraryMessageChars),
+                  QuoteInput(OneLine(warn), kMaxLibraryMessageChars));
   }
   for (const std::string& required : model.extensionsRequired) {
     if (required == "KHR_draco_mesh_compression" || required == "EXT_meshopt_compression") {

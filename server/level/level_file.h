@@ -1,13 +1,16 @@
 // Loading a level file from the asset root: path checks, format by extension, limits.
 #pragma once
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <system_error>
 
 #include "server/core/status.h"
@@ -20,12 +23,32 @@ struct LoadLimits {
   uint64_t max_triangles = 50'000'000;   // [Limit: > 0]; more: RESOURCE_EXHAUSTED
 };
 
-// Reads all of `path` into `out` (std::string or a byte vector). NOT_FOUND when absent,
-// INVALID_ARGUMENT when not a regular file or unreadable, RESOURCE_EXHAUSTED over `max_bytes`;
-// every message starts with `display_name`. Shared by the OBJ text path and the glTF loader.
+// Checks a file's bytes as they arrive, so a file that is not what its name says is refused
+// from its first bytes instead of after reading all of it. `read` is everything read so far, of
+// which [block_begin, read.size()) is new; `file_bytes` is the file's size. The first call sees at
+// least the first kReadHeadBytes of the file (or all of it when shorter). A non-ok status stops
+// the read and is returned as is.
+using ReadCheck =
+    std::function<core::Status(std::string_view read, size_t block_begin, uint64_t file_bytes)>;
+
+inline constexpr size_t kReadHeadBytes = 64 * 1024;         // the first block: enough to sniff
+inline constexpr size_t kReadBlockBytes = 4 * 1024 * 1024;  // later blocks
+
+// "(refused after reading its first N of M bytes)": appended to a ReadCheck's refusal.
+std::string RefusedAfter(size_t read_bytes, uint64_t file_bytes);
+
+// Reads all of `path` into `out` (std::string or a byte vector), in blocks, calling `check` (when
+// given) on every block before reading the next. NOT_FOUND when absent, INVALID_ARGUMENT when not
+// a regular file, unreadable, or its native path holds a NUL; RESOURCE_EXHAUSTED over
+// `max_bytes`; every message starts with `display_name` (which the caller has quoted, QuoteInput).
+// Memory grows with what has been read, never ahead of it beyond the file's real size.
+// Shared by the OBJ text path and the glTF loader.
 template <typename Bytes>
 core::Status ReadFileBytes(const std::filesystem::path& path, const std::string& display_name,
-                           uint64_t max_bytes, Bytes* out) {
+                           uint64_t max_bytes, Bytes* out, const ReadCheck& check = {}) {
+  if (path.native().find('\0') != std::string::npos) {
+    return core::InvalidArgument(display_name + ": the path holds a NUL byte");
+  }
   std::error_code ec;
   const std::filesystem::file_status status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status))
@@ -45,16 +68,31 @@ core::Status ReadFileBytes(const std::filesystem::path& path, const std::string&
   if (!file) {
     return core::InvalidArgument(display_name + ": cannot open: " + std::strerror(errno));
   }
-  out->resize(static_cast<size_t>(size));
-  const size_t read = size == 0 ? 0 : std::fread(out->data(), 1, out->size(), file.get());
-  if (std::ferror(file.get())) {
-    return core::InvalidArgument(display_name + ": read error: " + std::strerror(errno));
+  out->clear();
+  out->reserve(static_cast<size_t>(size));  // address space only; pages come as bytes arrive
+  size_t read = 0;
+  while (read < size) {
+    const size_t block =
+        std::min<uint64_t>(read == 0 ? kReadHeadBytes : kReadBlockBytes, size - read);
+    out->resize(read + block);
+    const size_t got = std::fread(out->data() + read, 1, block, file.get());
+    if (std::ferror(file.get())) {
+      return core::InvalidArgument(display_name + ": read error: " + std::strerror(errno));
+    }
+    const size_t block_begin = read;
+    read += got;
+    out->resize(read);
+    if (check) {
+      const std::string_view so_far(reinterpret_cast<const char*>(out->data()), read);
+      if (core::Status s = check(so_far, block_begin, size); !s.ok()) return s;
+    }
+    if (got < block) break;  // the file shrank while being read
   }
-  out->resize(read);
   return core::Status::Ok();
 }
 
-// Resolves `relative` under `asset_root`. PERMISSION_DENIED for an absolute path, a `..` that
+// Resolves `relative` under `asset_root`. INVALID_ARGUMENT when it holds a NUL byte (a C API
+// would cut it there and open the prefix); PERMISSION_DENIED for an absolute path, a `..` that
 // leaves the root, or a symlink whose target lies outside it; NOT_FOUND when the file is absent.
 core::StatusOr<std::filesystem::path> ResolveAssetPath(const std::filesystem::path& asset_root,
                                                        const std::string& relative);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <utility>
 
+#include "server/level/quote_input.h"
+
 namespace footfall::level {
 
 namespace {
@@ -14,8 +16,8 @@ core::Status CheckLayers(const MeshData& mesh, const std::vector<LayerRule>& rul
   for (size_t i = 0; i < rules.size(); ++i) {
     if (rules[i].layer > kMaxLayer) {
       return core::InvalidArgument(source_name + ": layer rule " + std::to_string(i) + " ('" +
-                                   rules[i].pattern + "') layer " + std::to_string(rules[i].layer) +
-                                   " is beyond 31");
+                                   QuoteInput(rules[i].pattern) + "') layer " +
+                                   std::to_string(rules[i].layer) + " is beyond 31");
     }
   }
   for (size_t i = 0; i < mesh.groups.size(); ++i) {

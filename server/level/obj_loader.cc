@@ -15,6 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include "server/level/quote_input.h"
+
 namespace footfall::level {
 namespace {
 
@@ -81,13 +83,42 @@ NumberResult ParseFloat(std::string_view token, float* out) {
   return ec == std::errc() && ptr == last ? NumberResult::kOk : NumberResult::kBad;
 }
 
+}  // namespace
+
+core::Status CheckObjText(std::string_view text, const std::string& display_name) {
+  const auto refuse = [&](size_t offset, const std::string& what) {
+    return core::InvalidArgument(display_name + ":" + std::to_string(LineOfOffset(text, offset)) +
+                                 ": binary data, not OBJ text (" + what + ")");
+  };
+  if (const void* nul = std::memchr(text.data(), '\0', text.size())) {
+    const size_t offset = static_cast<const char*>(nul) - text.data();
+    return refuse(offset, "NUL byte at file offset " + std::to_string(offset));
+  }
+  const size_t sniff = std::min(text.size(), kSniffBytes);
+  size_t non_text = 0;
+  size_t first_non_text = sniff;
+  for (size_t i = 0; i < sniff; ++i) {
+    if (IsNonText(static_cast<unsigned char>(text[i]))) {
+      if (non_text++ == 0) first_non_text = i;
+    }
+  }
+  if (non_text > 0 && non_text * 1000 > sniff * kMaxNonTextPerMille) {
+    return refuse(first_non_text, std::to_string(non_text) + " control bytes in the first " +
+                                      std::to_string(sniff) + " bytes, the first " +
+                                      HexByte(static_cast<unsigned char>(text[first_non_text])));
+  }
+  return core::Status::Ok();
+}
+
+namespace {
+
 class ObjParser {
  public:
   ObjParser(std::string_view text, const std::string& display_name, const LoadLimits& limits)
       : text_(text), name_(display_name), limits_(limits) {}
 
   core::StatusOr<MeshData> Run() {
-    if (core::Status s = RejectBinary(); !s.ok()) return s;
+    if (core::Status s = CheckObjText(text_, name_); !s.ok()) return s;
     Reserve();
     const char* p = text_.data();
     const char* const end = p + text_.size();
@@ -130,31 +161,6 @@ class ObjParser {
  private:
   core::Status Error(const std::string& what) const {
     return core::InvalidArgument(name_ + ":" + std::to_string(line_) + ": " + what);
-  }
-
-  // NUL bytes, or a head of the file that is mostly control bytes: binary data, not OBJ.
-  core::Status RejectBinary() {
-    if (const void* nul = std::memchr(text_.data(), '\0', text_.size())) {
-      const size_t offset = static_cast<const char*>(nul) - text_.data();
-      line_ = LineOfOffset(text_, offset);
-      return Error("binary data, not OBJ text (NUL byte at file offset " + std::to_string(offset) +
-                   ")");
-    }
-    const size_t sniff = std::min(text_.size(), kSniffBytes);
-    size_t non_text = 0;
-    size_t first_non_text = sniff;
-    for (size_t i = 0; i < sniff; ++i) {
-      if (IsNonText(static_cast<unsigned char>(text_[i]))) {
-        if (non_text++ == 0) first_non_text = i;
-      }
-    }
-    if (non_text > 0 && non_text * 1000 > sniff * kMaxNonTextPerMille) {
-      line_ = LineOfOffset(text_, first_non_text);
-      return Error("binary data, not OBJ text (" + std::to_string(non_text) +
-                   " control bytes in the first " + std::to_string(sniff) + " bytes, the first " +
-                   HexByte(static_cast<unsigned char>(text_[first_non_text])) + ")");
-    }
-    return core::Status::Ok();
   }
 
   // One cheap pass over line starts so the big arrays are allocated once.
@@ -220,10 +226,10 @@ class ObjParser {
         case NumberResult::kOk:
           break;
         case NumberResult::kBad:
-          return Error("bad number '" + std::string(token) + "' in a vertex");
+          return Error("bad number '" + QuoteInput(token) + "' in a vertex");
         case NumberResult::kOutOfRange:
           return Error("vertex " + std::to_string(vertex_count() + 1) + " coordinate '" +
-                       std::string(token) + "' is beyond the float range (Inf)");
+                       QuoteInput(token) + "' is beyond the float range (Inf)");
       }
       if (n < 3) xyz[n] = value;
       ++n;
@@ -270,7 +276,7 @@ class ObjParser {
       int64_t ignored = 0;
       if (p != last && *p != '/') ok = parse_int(p, &ignored);
     }
-    if (!ok || p != last) return Error("bad vertex reference '" + std::string(token) + "'");
+    if (!ok || p != last) return Error("bad vertex reference '" + QuoteInput(token) + "'");
     const int64_t count = static_cast<int64_t>(vertex_count());
     if (v == 0) return Error("vertex index 0 is invalid (OBJ indices start at 1)");
     const int64_t resolved = v > 0 ? v - 1 : count + v;

@@ -11,6 +11,12 @@
 
 namespace footfall::level {
 
+// INVALID_ARGUMENT "<display_name>:<line>: binary data, not OBJ text (...)" when `text` holds a
+// NUL byte, or when its first 64 KiB are more than 1% control bytes; else OK. ParseObj runs it
+// first; the file reader runs it on each block as it arrives, so binary data is refused from
+// the file's first bytes.
+core::Status CheckObjText(std::string_view text, const std::string& display_name);
+
 // Errors: INVALID_ARGUMENT "<display_name>:<line>: <what>" (bad number, index out of range,
 // NaN/Inf vertex, no triangles, binary data); RESOURCE_EXHAUSTED over `limits`.
 core::StatusOr<MeshData> ParseObj(std::string_view text, const std::string& display_name,

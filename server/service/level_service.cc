@@ -5,6 +5,7 @@
 
 #include <chrono>
 
+#include "server/level/quote_input.h"
 #include "server/service/proto_convert.h"
 #include "server/service/status_map.h"
 
@@ -38,17 +39,20 @@ grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRe
   if (!rules.ok()) return ToGrpcStatus(rules.status());
   auto path = level::ResolveAssetPath(asset_root_, request->path());
   if (!path.ok()) return ToGrpcStatus(path.status());
+  // Messages and log lines name the file by at most 100 characters of its path.
+  const std::string display_name = level::QuoteInput(request->path());
+  const std::string level_id = level::QuoteInput(request->level_id());
   const auto start = std::chrono::steady_clock::now();
-  auto mesh = level::LoadLevelFile(*path, request->path(), load_limits_);
+  auto mesh = level::LoadLevelFile(*path, display_name, load_limits_);
   if (!mesh.ok()) {
-    spdlog::warn("LoadLevel {} refused: {}", request->level_id(), mesh.status().message());
+    spdlog::warn("LoadLevel '{}' refused: {}", level_id, CapStatusMessage(mesh.status().message()));
     return ToGrpcStatus(mesh.status());
   }
   auto info =
-      store_->Commit(request->level_id(), *mesh, *rules, request->path(), MillisecondsSince(start));
+      store_->Commit(request->level_id(), *mesh, *rules, display_name, MillisecondsSince(start));
   if (!info.ok()) return ToGrpcStatus(info.status());
-  spdlog::info("level {} v{} loaded from {}: {} triangles, {:.1f} ms", info->level_id,
-               info->version, request->path(), info->triangle_count, info->build_ms);
+  spdlog::info("level '{}' v{} loaded from {}: {} triangles, {:.1f} ms", level_id, info->version,
+               display_name, info->triangle_count, info->build_ms);
   ToProto(*info, response);
   return grpc::Status::OK;
 }
@@ -107,11 +111,11 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext*,
 
 grpc::Status LevelService::UnloadLevel(grpc::ServerContext*, const pb::UnloadLevelRequest* request,
                                        pb::UnloadLevelResponse*) {
+  const std::string level_id = level::QuoteInput(request->level_id());
   if (!store_->Unload(request->level_id())) {
-    return {grpc::StatusCode::NOT_FOUND,
-            fmt::format("level '{}' is not loaded", request->level_id())};
+    return ToGrpcStatus(core::NotFound(fmt::format("level '{}' is not loaded", level_id)));
   }
-  spdlog::info("level {} unloaded", request->level_id());
+  spdlog::info("level '{}' unloaded", level_id);
   return grpc::Status::OK;
 }
 
@@ -125,8 +129,8 @@ grpc::Status LevelService::Raycast(grpc::ServerContext*, const pb::RaycastReques
                                    pb::RaycastResponse* response) {
   std::shared_ptr<const level::Level> level = store_->Get(request->level_id());
   if (!level) {
-    return {grpc::StatusCode::NOT_FOUND,
-            fmt::format("level '{}' is not loaded", request->level_id())};
+    return ToGrpcStatus(core::NotFound(
+        fmt::format("level '{}' is not loaded", level::QuoteInput(request->level_id()))));
   }
   std::vector<core::GroundRay> rays;
   if (core::Status s = FromProto(*request, limits_, &rays); !s.ok()) return ToGrpcStatus(s);

@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 
+#include "server/level/quote_input.h"
 #include "server/service/proto_convert.h"
 #include "server/service/session.h"
 #include "server/service/status_map.h"
@@ -22,7 +23,8 @@ uint64_t MicrosecondsSince(Clock::time_point start) {
 }
 
 grpc::Status UnknownLevel(const std::string& id) {
-  return {grpc::StatusCode::NOT_FOUND, fmt::format("level '{}' is not loaded", id)};
+  return ToGrpcStatus(
+      core::NotFound(fmt::format("level '{}' is not loaded", level::QuoteInput(id))));
 }
 
 grpc::Status ShuttingDown() { return {grpc::StatusCode::UNAVAILABLE, "server is shutting down"}; }
@@ -174,9 +176,9 @@ class PlacementService::StreamReactor final
     const pb::PoseFrame& work = work_->frame();
     write_.set_frame_id(work.frame_id());
     level_ = service_->store_->Get(work.level_id());
-    core::Status status =
-        level_ ? session_.Prepare(work)
-               : core::NotFound(fmt::format("level '{}' is not loaded", work.level_id()));
+    core::Status status = level_ ? session_.Prepare(work)
+                                 : core::NotFound(fmt::format("level '{}' is not loaded",
+                                                              level::QuoteInput(work.level_id())));
     if (!status.ok()) {
       const grpc::Status grpc_status = ToGrpcStatus(status);
       write_.clear_characters();

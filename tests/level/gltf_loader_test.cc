@@ -735,7 +735,7 @@ TEST(GltfLoaderMalformed, BinaryGarbageNamedGlbIsRefusedAsNotAGlb) {
   WriteFile(dir.path() / "garbage.glb", std::string(64, '\x5a'));
   const core::Status status = LoadError(dir.path() / "garbage.glb");
   EXPECT_EQ(status.code(), core::StatusCode::kInvalidArgument);
-  EXPECT_EQ(status.message(), "garbage.glb: not a GLB file");
+  EXPECT_THAT(status.message(), StartsWith("garbage.glb: not a GLB file"));
 }
 
 TEST(GltfLoaderMalformed, NodeCycleIsRefused) {

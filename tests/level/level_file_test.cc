@@ -9,12 +9,15 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <string_view>
+#include <vector>
 
 namespace footfall::level {
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 constexpr char kTriangleObj[] = "v 0 0 0\nv 0 0 1\nv 1 0 0\nf 1 2 3\n";
@@ -182,6 +185,80 @@ TEST_F(AssetRootTest, LoadLevelFileNamesTheFileAndLineOfAnObjError) {
   auto mesh = LoadLevelFile(root_ / "bad.obj", "levels/bad.obj", LoadLimits{});
   ASSERT_FALSE(mesh.ok());
   EXPECT_EQ(mesh.status().message(), "levels/bad.obj:3: vertex index 3 is beyond 2 vertices");
+}
+
+TEST_F(AssetRootTest, APathWithANulIsInvalidArgumentNotItsPrefix) {
+  Write(root_ / "a.obj", kTriangleObj);  // what a path cut at the NUL would open
+  auto path = ResolveAssetPath(root_, std::string("a.obj\0/../../etc/passwd", 23));
+  ASSERT_FALSE(path.ok());
+  EXPECT_EQ(path.status().code(), core::StatusCode::kInvalidArgument);
+  EXPECT_THAT(path.status().message(), HasSubstr("holds a NUL byte at offset 5"));
+}
+
+TEST_F(AssetRootTest, ALongPathIsQuotedShortInItsMessage) {
+  const std::string relative = "../" + std::string(100'000, 'a') + ".obj";
+  auto path = ResolveAssetPath(root_, relative);
+  ASSERT_FALSE(path.ok());
+  EXPECT_EQ(path.status().code(), core::StatusCode::kPermissionDenied);
+  EXPECT_LT(path.status().message().size(), 200u);
+  EXPECT_THAT(path.status().message(), StartsWith("'../aaaa"));
+  EXPECT_THAT(path.status().message(), HasSubstr("(99907 more bytes)' leaves the asset root"));
+}
+
+// ReadFileBytes gives its check every block as it arrives and stops at the first refusal.
+TEST_F(AssetRootTest, ReadFileBytesStopsAtTheFirstBlockItsCheckRefuses) {
+  Write(root_ / "big.bin", "");
+  fs::resize_file(root_ / "big.bin", 20 << 20);
+  std::vector<size_t> blocks;
+  const ReadCheck check = [&](std::string_view read, size_t block_begin, uint64_t file_bytes) {
+    EXPECT_EQ(file_bytes, 20u << 20);
+    blocks.push_back(read.size() - block_begin);
+    if (blocks.size() < 2) return core::Status::Ok();
+    return core::InvalidArgument("enough " + RefusedAfter(read.size(), file_bytes));
+  };
+  std::string bytes;
+  const core::Status status = ReadFileBytes(root_ / "big.bin", "big.bin", 1 << 30, &bytes, check);
+  EXPECT_EQ(status.message(), "enough (refused after reading its first " +
+                                  std::to_string(kReadHeadBytes + kReadBlockBytes) +
+                                  " of 20971520 bytes)");
+  EXPECT_EQ(blocks, (std::vector<size_t>{kReadHeadBytes, kReadBlockBytes}));
+}
+
+TEST_F(AssetRootTest, ReadFileBytesWithoutARefusalReadsTheWholeFile) {
+  std::string text;
+  for (int i = 0; i < 1'000'000; ++i) text += static_cast<char>('a' + i % 26);
+  Write(root_ / "text.txt", text);
+  size_t calls = 0;
+  std::string bytes;
+  const core::Status status = ReadFileBytes(root_ / "text.txt", "text.txt", 1 << 30, &bytes,
+                                            [&](std::string_view, size_t, uint64_t) {
+                                              ++calls;
+                                              return core::Status::Ok();
+                                            });
+  ASSERT_TRUE(status.ok()) << status.message();
+  EXPECT_EQ(bytes, text);
+  EXPECT_EQ(calls, 2u);  // 64 KiB, then the rest
+}
+
+TEST_F(AssetRootTest, LoadLevelFileRefusesAFileOfZerosFromItsFirstBytes) {
+  for (const char* name : {"zeros.obj", "zeros.glb", "zeros.gltf"}) {
+    Write(root_ / name, "");
+    fs::resize_file(root_ / name, 32 << 20);
+    auto mesh = LoadLevelFile(root_ / name, name, LoadLimits{});
+    ASSERT_FALSE(mesh.ok()) << name;
+    EXPECT_EQ(mesh.status().code(), core::StatusCode::kInvalidArgument);
+    EXPECT_THAT(mesh.status().message(), StartsWith(name));
+    EXPECT_THAT(mesh.status().message(),
+                HasSubstr("(refused after reading its first 65536 of 33554432 bytes)"));
+  }
+}
+
+TEST_F(AssetRootTest, LoadLevelFileAcceptsAGltfThatStartsWithWhitespaceAndAByteOrderMark) {
+  Write(root_ / "empty.gltf", "\xEF\xBB\xBF  \n\t{\"asset\": {\"version\": \"2.0\"}}");
+  auto mesh = LoadLevelFile(root_ / "empty.gltf", "empty.gltf", LoadLimits{});
+  ASSERT_FALSE(mesh.ok());  // valid JSON, no triangles: refused by the loader, not the head check
+  EXPECT_THAT(mesh.status().message(), Not(HasSubstr("not a glTF file")));
+  EXPECT_THAT(mesh.status().message(), StartsWith("empty.gltf: "));
 }
 
 }  // namespace
