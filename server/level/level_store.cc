@@ -43,7 +43,8 @@ std::shared_ptr<const Level> LevelStore::Get(std::string_view level_id) const {
 
 core::StatusOr<LevelInfo> LevelStore::Commit(const std::string& level_id, const MeshData& mesh,
                                              const std::vector<LayerRule>& rules,
-                                             const std::string& source_name, double parse_ms) {
+                                             const std::string& source_name, double parse_ms,
+                                             const std::function<core::Status()>& before_swap) {
   if (level_id.empty()) return core::InvalidArgument(source_name + ": empty level id");
   if (core::Status status = CheckLayers(mesh, rules, source_name); !status.ok()) return status;
 
@@ -63,6 +64,10 @@ core::StatusOr<LevelInfo> LevelStore::Commit(const std::string& level_id, const 
   if (!built.ok()) return built.status();
 
   std::shared_ptr<const Level> level = std::move(built).value();
+  if (before_swap) {
+    // Abandoned: the new scene is freed here and the version number is not used up.
+    if (core::Status status = before_swap(); !status.ok()) return status;
+  }
   LevelInfo info = level->info();
   {
     std::unique_lock lock(map_mutex_);

@@ -33,9 +33,14 @@ class LevelStore {
   // Errors: INVALID_ARGUMENT for an empty id, a rule or explicit group layer above 31, or a mesh
   // Level::Build refuses (the message names `source_name`); RESOURCE_EXHAUSTED when `level_id` is
   // new and max_levels are already loaded; INTERNAL when Embree fails.
+  // `before_swap`, when given, is called once the new Level is built, just before it replaces the
+  // old one: a non-ok status abandons the commit (nothing changes, the version is not used up)
+  // and is returned. UploadLevel uses it to drop an upload whose client went away during the
+  // build. It runs under the commit lock: keep it short.
   core::StatusOr<LevelInfo> Commit(const std::string& level_id, const MeshData& mesh,
                                    const std::vector<LayerRule>& rules,
-                                   const std::string& source_name, double parse_ms = 0.0);
+                                   const std::string& source_name, double parse_ms = 0.0,
+                                   const std::function<core::Status()>& before_swap = {});
 
   // false when unknown. Frames still holding the level finish on it; memory is freed after.
   bool Unload(std::string_view level_id);

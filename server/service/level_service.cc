@@ -57,27 +57,49 @@ grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRe
   return grpc::Status::OK;
 }
 
-grpc::Status LevelService::UploadLevel(grpc::ServerContext*,
+grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
                                        grpc::ServerReader<pb::UploadLevelChunk>* reader,
                                        pb::LevelInfo* response) {
+  // Declared before `mesh`, so it runs after the mesh is freed: upload_bytes_held drops to what
+  // the other uploads hold only once this one's memory is gone.
+  struct UploadScope {
+    LevelService* service;
+    int64_t held_bytes = 0;
+    ~UploadScope() {
+      service->stats_.upload_bytes_held.fetch_sub(held_bytes, std::memory_order_relaxed);
+      service->stats_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
+    }
+  } scope{this};
+  stats_.active_uploads.fetch_add(1, std::memory_order_relaxed);
+
   pb::UploadLevelChunk chunk;
   if (!reader->Read(&chunk) || !chunk.has_header()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "the first UploadLevel message must be a header"};
   }
   const pb::UploadLevelHeader header = chunk.header();
   if (grpc::Status s = CheckLevelId(header.level_id()); !s.ok()) return s;
-  if (header.expected_triangle_count() > limits_.max_triangles) {
+  const std::string level_id = level::QuoteInput(header.level_id());
+  const uint64_t expected = header.expected_triangle_count();  // 0: not given
+  if (expected > limits_.max_triangles) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED,
-            fmt::format("header.expected_triangle_count is {} (limit {})",
-                        header.expected_triangle_count(), limits_.max_triangles)};
+            fmt::format("header.expected_triangle_count is {} (limit {})", expected,
+                        limits_.max_triangles)};
   }
   auto rules = FromProto(header.layer_rules());
   if (!rules.ok()) return ToGrpcStatus(rules.status());
   const auto start = std::chrono::steady_clock::now();
+  // Grows with the chunks that arrive; never reserved from `expected`, which is only a claim.
   level::MeshData mesh;
-  mesh.indices.reserve(header.expected_triangle_count() * 3);
   uint64_t bytes = 0;
   size_t chunk_index = 0;
+  const auto abandoned = [&](const char* when) {
+    stats_.uploads_abandoned.fetch_add(1, std::memory_order_relaxed);
+    spdlog::warn(
+        "upload of level '{}' abandoned {} after {} chunks, {} triangles (cancelled, past its "
+        "deadline or disconnected): nothing committed",
+        level_id, when, chunk_index, mesh.triangle_count());
+    return grpc::Status(grpc::StatusCode::CANCELLED, "the upload was cancelled");
+  };
   while (reader->Read(&chunk)) {
     if (!chunk.has_mesh()) {
       return {grpc::StatusCode::INVALID_ARGUMENT,
@@ -93,17 +115,46 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext*,
     if (core::Status s = AppendMeshChunk(chunk.mesh(), chunk_index, &mesh); !s.ok()) {
       return ToGrpcStatus(s);
     }
+    const int64_t held =
+        static_cast<int64_t>((mesh.positions.capacity() + mesh.indices.capacity()) * sizeof(float));
+    stats_.upload_bytes_held.fetch_add(held - scope.held_bytes, std::memory_order_relaxed);
+    scope.held_bytes = held;
     if (mesh.triangle_count() > limits_.max_triangles) {
       return {grpc::StatusCode::RESOURCE_EXHAUSTED,
               fmt::format("upload is over {} triangles at chunks[{}]", limits_.max_triangles,
                           chunk_index)};
     }
+    if (expected > 0 && mesh.triangle_count() > expected) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              fmt::format("chunks[{}] brings the upload to {} triangles, more than "
+                          "header.expected_triangle_count {}; nothing was committed",
+                          chunk_index, mesh.triangle_count(), expected)};
+    }
     ++chunk_index;
   }
-  auto info = store_->Commit(header.level_id(), mesh, *rules, "upload:" + header.level_id(),
-                             MillisecondsSince(start));
-  if (!info.ok()) return ToGrpcStatus(info.status());
-  spdlog::info("level {} v{} uploaded: {} chunks, {} triangles, {:.1f} ms", info->level_id,
+  // Read is false both when the client half-closed (the upload is complete) and when the call
+  // broke (cancelled, deadline, connection lost); only the first may commit.
+  if (context->IsCancelled()) return abandoned("while receiving");
+  if (expected > 0 && mesh.triangle_count() != expected) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            fmt::format("the upload ended with {} triangles but header.expected_triangle_count is "
+                        "{}; nothing was committed",
+                        mesh.triangle_count(), expected)};
+  }
+  // The call can still break while the level is built: checked again just before the swap.
+  const auto still_wanted = [&] {
+    return context->IsCancelled()
+               ? core::Status(core::StatusCode::kUnavailable, "the client went away")
+               : core::Status::Ok();
+  };
+  auto info = store_->Commit(header.level_id(), mesh, *rules, "upload:" + level_id,
+                             MillisecondsSince(start), still_wanted);
+  if (!info.ok()) {
+    if (context->IsCancelled()) return abandoned("while building");
+    return ToGrpcStatus(info.status());
+  }
+  stats_.uploads_committed.fetch_add(1, std::memory_order_relaxed);
+  spdlog::info("level '{}' v{} uploaded: {} chunks, {} triangles, {:.1f} ms", level_id,
                info->version, chunk_index, info->triangle_count, info->build_ms);
   ToProto(*info, response);
   return grpc::Status::OK;

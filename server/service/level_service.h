@@ -3,6 +3,8 @@
 // the callback reaction threads that serve frames.
 #pragma once
 
+#include <atomic>
+#include <cstdint>
 #include <filesystem>
 
 #include "footfall/v1/level.grpc.pb.h"
@@ -12,6 +14,20 @@
 
 namespace footfall::service {
 
+// Counters of the upload path, read by tests and tools (relaxed atomics; a snapshot may mix
+// moments).
+struct LevelStats {
+  std::atomic<int64_t> active_uploads{0};     // UploadLevel calls in progress
+  std::atomic<int64_t> upload_bytes_held{0};  // mesh bytes held by open uploads, freed as each ends
+  std::atomic<uint64_t> uploads_committed{0};  // uploads that became a level version
+  std::atomic<uint64_t> uploads_abandoned{0};  // cancelled, timed out or broken: nothing committed
+};
+
+// UploadLevel commits only when the client half-closes the stream normally and, when the header
+// gives `expected_triangle_count` (non-zero), exactly that many triangles have arrived. A call
+// that is cancelled, exceeds its deadline or loses its connection commits nothing, even when the
+// loss comes while the level is being built, and frees its mesh when the handler returns.
+// Memory is reserved from what has arrived, never from the header's claim.
 class LevelService final : public ::footfall::v1::LevelService::Service {
  public:
   // `store` must outlive the service. `asset_root` bounds every LoadLevel path.
@@ -32,11 +48,14 @@ class LevelService final : public ::footfall::v1::LevelService::Service {
   grpc::Status Raycast(grpc::ServerContext* context, const ::footfall::v1::RaycastRequest* request,
                        ::footfall::v1::RaycastResponse* response) override;
 
+  const LevelStats& stats() const { return stats_; }
+
  private:
   level::LevelStore* store_;
   std::filesystem::path asset_root_;
   Limits limits_;
   level::LoadLimits load_limits_;
+  LevelStats stats_;
 };
 
 }  // namespace footfall::service

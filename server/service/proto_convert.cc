@@ -497,7 +497,8 @@ core::Status AppendMeshChunk(const pb::MeshChunk& chunk, size_t chunk_index,
   group.triangle_count = static_cast<uint32_t>(chunk.indices_size() / 3);
   group.explicit_layer = chunk.has_layer() ? static_cast<int32_t>(chunk.layer()) : -1;
   mesh->positions.insert(mesh->positions.end(), chunk.positions().begin(), chunk.positions().end());
-  mesh->indices.reserve(mesh->indices.size() + chunk.indices_size());
+  // No exact reserve here: growing by each chunk's size would reallocate on every chunk
+  // (quadratic copying); push_back grows geometrically.
   for (uint32_t index : chunk.indices()) mesh->indices.push_back(base + index);
   mesh->groups.push_back(std::move(group));
   return core::Status::Ok();

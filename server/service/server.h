@@ -54,6 +54,7 @@ class Server {
 
   level::LevelStore& levels() { return *store_; }
   const PlacementStats& placement_stats() const { return placement_->stats(); }
+  const LevelStats& level_stats() const { return level_service_->stats(); }
 
  private:
   Server() = default;

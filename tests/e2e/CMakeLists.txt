@@ -14,3 +14,9 @@ footfall_add_test(footfall_e2e_fault_tests
   LIBS footfall_client_static footfall::service
   LABELS client)
 add_dependencies(footfall_e2e_fault_tests footfall-server footfall-demo)
+
+# A client that starts an upload and never finishes it, killed by the fault tests mid-upload.
+add_executable(footfall-test-upload-child upload_child_main.cc)
+footfall_warnings(footfall-test-upload-child)
+target_link_libraries(footfall-test-upload-child PRIVATE footfall::proto gRPC::grpc++)
+add_dependencies(footfall_e2e_fault_tests footfall-test-upload-child)

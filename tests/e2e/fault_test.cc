@@ -5,10 +5,15 @@
 //
 // The in-process server below and the client share one process, so this binary links the static
 // build of the client (one copy of the generated protos).
+#include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
+#include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -212,6 +217,65 @@ TEST_F(InProcessServer, ADestroyedSessionFreesItsStreamOnTheServer) {
   ASSERT_TRUE(WaitForStreams(1));
   session->reset();  // mid-stream, no goodbye
   EXPECT_TRUE(WaitForStreams(0));
+}
+
+// A 20 m square floor at height `y_m`: two triangles.
+Mesh Floor(float y_m) {
+  Mesh mesh;
+  mesh.positions = {-10, y_m, -10, 10, y_m, -10, 10, y_m, 10, -10, y_m, 10};
+  mesh.indices = {0, 2, 1, 0, 3, 2};
+  return mesh;
+}
+
+// The version ListLevels shows for `level_id` (0: not listed).
+uint64_t ListedVersion(Client& client, const std::string& level_id) {
+  auto levels = client.ListLevels(milliseconds(5000));
+  EXPECT_TRUE(levels.ok()) << levels.status().ToString();
+  if (!levels.ok()) return 0;
+  for (const LevelInfo& info : levels.value()) {
+    if (info.level_id == level_id) return info.version;
+  }
+  return 0;
+}
+
+TEST_F(InProcessServer, AClientProcessKilledMidUploadCommitsNothingAndFreesItsUploadAtOnce) {
+  auto client = Client::Connect(server_->address(), TestClientOptions());
+  ASSERT_TRUE(client.ok());
+  UploadLevelRequest good;
+  good.level_id = "lvl";
+  good.meshes.push_back(Floor(1.0f));
+  auto v1 = (*client)->UploadLevel(good);
+  ASSERT_TRUE(v1.ok()) << v1.status().ToString();
+  ASSERT_EQ(v1.value().version, 1u);
+
+  // A second client replaces "lvl" with a floor at 5 m, and is killed before it finishes.
+  ScratchDir dir;
+  ChildProcess child(BinDir() / "footfall-test-upload-child",
+                     {"--server", server_->address(), "--level", "lvl", "--chunks", "20"},
+                     dir.path() / "upload.log");
+  const service::LevelStats& stats = server_->level_stats();
+  const auto until = [](auto done) {
+    const auto deadline = Clock::now() + milliseconds(10000);
+    while (!done() && Clock::now() < deadline) std::this_thread::sleep_for(milliseconds(5));
+    return done();
+  };
+  // 20 chunks of 200 triangles have arrived (at least 48 KB of indices and positions).
+  ASSERT_TRUE(until([&] { return stats.upload_bytes_held.load() >= 20 * 200 * 12; }))
+      << child.Output();
+  ASSERT_EQ(stats.active_uploads.load(), 1);
+  child.Kill();
+
+  EXPECT_TRUE(until([&] { return stats.active_uploads.load() == 0; }))
+      << "the server still holds the killed client's upload";
+  EXPECT_EQ(stats.upload_bytes_held.load(), 0);
+  EXPECT_EQ(stats.uploads_abandoned.load(), 1u);
+  EXPECT_EQ(stats.uploads_committed.load(), 1u);  // only the good one
+  EXPECT_EQ(ListedVersion(**client, "lvl"), 1u);
+  auto hit = (*client)->Raycast("lvl", {Ray{{0.5f, 50.0f, 0.5f}, {0, -1, 0}, 100.0f, {}}});
+  ASSERT_TRUE(hit.ok()) << hit.status().ToString();
+  EXPECT_EQ(hit.value().level_version, 1u);
+  ASSERT_TRUE(hit.value().hits.at(0).hit);
+  EXPECT_NEAR(hit.value().hits.at(0).distance_m, 49.0f, 1e-4f);  // the old floor at 1 m
 }
 
 }  // namespace
