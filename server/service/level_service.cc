@@ -34,6 +34,11 @@ LevelService::LevelService(level::LevelStore* store, std::filesystem::path asset
 
 grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRequest* request,
                                      pb::LevelInfo* response) {
+  stats_.active_loads.fetch_add(1, std::memory_order_relaxed);
+  struct LoadScope {
+    std::atomic<int64_t>* active;
+    ~LoadScope() { active->fetch_sub(1, std::memory_order_relaxed); }
+  } scope{&stats_.active_loads};
   if (grpc::Status s = CheckLevelId(request->level_id()); !s.ok()) return s;
   auto rules = FromProto(request->layer_rules());
   if (!rules.ok()) return ToGrpcStatus(rules.status());
@@ -57,19 +62,44 @@ grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRe
   return grpc::Status::OK;
 }
 
+bool LevelService::OpenUpload(grpc::ServerContext* context) {
+  std::lock_guard lock(uploads_mutex_);
+  if (shutting_down_) return false;
+  open_uploads_.insert(context);
+  return true;
+}
+
+void LevelService::CloseUpload(grpc::ServerContext* context) {
+  std::lock_guard lock(uploads_mutex_);
+  open_uploads_.erase(context);
+}
+
+void LevelService::BeginShutdown() {
+  std::lock_guard lock(uploads_mutex_);
+  shutting_down_ = true;
+  // Each context stays valid while it is in the set: its handler removes it (under this lock)
+  // before returning.
+  for (grpc::ServerContext* context : open_uploads_) context->TryCancel();
+}
+
 grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
                                        grpc::ServerReader<pb::UploadLevelChunk>* reader,
                                        pb::LevelInfo* response) {
+  if (!OpenUpload(context)) {
+    return ToGrpcStatus({core::StatusCode::kUnavailable, "server is shutting down"});
+  }
   // Declared before `mesh`, so it runs after the mesh is freed: upload_bytes_held drops to what
   // the other uploads hold only once this one's memory is gone.
   struct UploadScope {
     LevelService* service;
+    grpc::ServerContext* context;
     int64_t held_bytes = 0;
     ~UploadScope() {
       service->stats_.upload_bytes_held.fetch_sub(held_bytes, std::memory_order_relaxed);
       service->stats_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
+      service->CloseUpload(context);
     }
-  } scope{this};
+  } scope{this, context};
   stats_.active_uploads.fetch_add(1, std::memory_order_relaxed);
 
   pb::UploadLevelChunk chunk;

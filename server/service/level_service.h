@@ -6,6 +6,8 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <mutex>
+#include <unordered_set>
 
 #include "footfall/v1/level.grpc.pb.h"
 #include "server/level/level_file.h"
@@ -14,10 +16,11 @@
 
 namespace footfall::service {
 
-// Counters of the upload path, read by tests and tools (relaxed atomics; a snapshot may mix
-// moments).
+// Counters of LevelService's long calls, read by Server::Shutdown, tests and tools (relaxed
+// atomics; a snapshot may mix moments).
 struct LevelStats {
   std::atomic<int64_t> active_uploads{0};     // UploadLevel calls in progress
+  std::atomic<int64_t> active_loads{0};       // LoadLevel calls in progress
   std::atomic<int64_t> upload_bytes_held{0};  // mesh bytes held by open uploads, freed as each ends
   std::atomic<uint64_t> uploads_committed{0};  // uploads that became a level version
   std::atomic<uint64_t> uploads_abandoned{0};  // cancelled, timed out or broken: nothing committed
@@ -48,14 +51,25 @@ class LevelService final : public ::footfall::v1::LevelService::Service {
   grpc::Status Raycast(grpc::ServerContext* context, const ::footfall::v1::RaycastRequest* request,
                        ::footfall::v1::RaycastResponse* response) override;
 
+  // Cancels every open upload (nothing of them is committed) and refuses new ones with
+  // UNAVAILABLE, so that a shutdown never waits for a client that is still sending. Idempotent.
+  void BeginShutdown();
+
   const LevelStats& stats() const { return stats_; }
 
  private:
+  // Registers an upload's context for BeginShutdown; false when shutting down.
+  bool OpenUpload(grpc::ServerContext* context);
+  void CloseUpload(grpc::ServerContext* context);
+
   level::LevelStore* store_;
   std::filesystem::path asset_root_;
   Limits limits_;
   level::LoadLimits load_limits_;
   LevelStats stats_;
+  std::mutex uploads_mutex_;  // guards open_uploads_ and shutting_down_
+  std::unordered_set<grpc::ServerContext*> open_uploads_;
+  bool shutting_down_ = false;
 };
 
 }  // namespace footfall::service

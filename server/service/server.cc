@@ -6,6 +6,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -14,6 +15,9 @@
 
 namespace footfall::service {
 namespace {
+
+// What unary calls still in flight get once the long calls have ended at shutdown.
+constexpr std::chrono::milliseconds kShortCallGrace(250);
 
 constexpr const char* kServiceNames[] = {"", "footfall.v1.LevelService",
                                          "footfall.v1.FootPlacementService"};
@@ -94,7 +98,23 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
     if (!server_) return;
     SetServing(server_.get(), false);
     placement_->BeginShutdown();
-    server_->Shutdown(std::chrono::system_clock::now() + grace);
+    level_service_->BeginShutdown();
+    // The long calls (streams, uploads, loads) get up to `grace` to end; then the short ones
+    // still in flight get kShortCallGrace. gRPC would otherwise also wait, up to the deadline,
+    // for every client to close its connection, and a hung client (or one that holds a call the
+    // server cancelled) never does.
+    const auto deadline = std::chrono::steady_clock::now() + grace;
+    const auto long_calls_open = [&] {
+      return placement_stats().active_streams.load() > 0 ||
+             level_stats().active_uploads.load() > 0 || level_stats().active_loads.load() > 0;
+    };
+    while (long_calls_open() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    const auto left = std::max(std::chrono::steady_clock::duration::zero(),
+                               deadline - std::chrono::steady_clock::now());
+    server_->Shutdown(std::chrono::system_clock::now() +
+                      std::min<std::chrono::steady_clock::duration>(left, kShortCallGrace));
   });
 }
 

@@ -46,8 +46,9 @@ class Server {
   const std::string& address() const { return address_; }
   int port() const { return port_; }
 
-  // Health NOT_SERVING, streams finished with UNAVAILABLE, then the server stops (waiting at
-  // most `grace` for calls in flight). Idempotent.
+  // Health NOT_SERVING, streams finished with UNAVAILABLE, open uploads cancelled (nothing of
+  // them committed), then the server stops: streams, uploads and loads in flight get at most
+  // `grace` to end, other calls 250 ms more; idle connections are not waited for. Idempotent.
   void Shutdown(std::chrono::milliseconds grace = std::chrono::milliseconds(2000));
   // Blocks until Shutdown has been called and the server has stopped.
   void Wait();

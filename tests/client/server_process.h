@@ -141,6 +141,16 @@ class ServerProcess {
   std::string log() const { return process_ ? process_->Output() : std::string(); }
   pid_t pid() const { return process_ ? process_->pid() : -1; }
 
+  // Sends `sig` to the server (SIGTERM: the orderly shutdown).
+  void Signal(int sig) {
+    if (process_) process_->Signal(sig);
+  }
+  // Waits at most `timeout` for the server to exit: its exit code (or -signal), or nullopt when
+  // it is still running.
+  std::optional<int> WaitForExit(std::chrono::milliseconds timeout) {
+    if (!process_ || !process_->WaitFor(timeout)) return std::nullopt;
+    return process_->Wait();
+  }
   // Ends the server at once, as a crash would (no goodbye to its clients).
   void Kill() {
     if (process_) process_->Kill();

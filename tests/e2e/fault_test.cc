@@ -13,11 +13,13 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "footfall/client.h"
+#include "footfall/v1/level.grpc.pb.h"
 #include "server/service/server.h"
 #include "tests/client/frames.h"
 #include "tests/client/server_process.h"
@@ -238,6 +240,16 @@ uint64_t ListedVersion(Client& client, const std::string& level_id) {
   return 0;
 }
 
+// The open files of process `pid`.
+size_t OpenFds(pid_t pid) {
+  size_t count = 0;
+  for ([[maybe_unused]] const auto& entry :
+       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd")) {
+    ++count;
+  }
+  return count;
+}
+
 TEST_F(InProcessServer, AClientProcessKilledMidUploadCommitsNothingAndFreesItsUploadAtOnce) {
   auto client = Client::Connect(server_->address(), TestClientOptions());
   ASSERT_TRUE(client.ok());
@@ -276,6 +288,81 @@ TEST_F(InProcessServer, AClientProcessKilledMidUploadCommitsNothingAndFreesItsUp
   EXPECT_EQ(hit.value().level_version, 1u);
   ASSERT_TRUE(hit.value().hits.at(0).hit);
   EXPECT_NEAR(hit.value().hits.at(0).distance_m, 49.0f, 1e-4f);  // the old floor at 1 m
+}
+
+// SIGTERM while uploads are open: the server cancels them (nothing committed) and exits 0
+// within 2 s instead of waiting for clients that are still sending.
+TEST(Faults, SigtermWithUploadsOpenExitsZeroWithinTwoSecondsAndCommitsNothing) {
+  ServerProcess server;
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  std::vector<std::unique_ptr<ChildProcess>> uploads;
+  ScratchDir dir;
+  for (const char* id : {"demo", "new-a", "new-b"}) {
+    uploads.push_back(std::make_unique<ChildProcess>(
+        BinDir() / "footfall-test-upload-child",
+        std::vector<std::string>{"--server", server.address(), "--level", id, "--chunks", "5"},
+        dir.path() / (std::string(id) + ".log")));
+  }
+  // Each child has sent its chunks (it says so once Write returned for all of them).
+  const auto deadline = Clock::now() + milliseconds(10000);
+  for (auto& upload : uploads) {
+    while (upload->Output().find("sent 5 chunks") == std::string::npos && Clock::now() < deadline) {
+      std::this_thread::sleep_for(milliseconds(10));
+    }
+    ASSERT_NE(upload->Output().find("sent 5 chunks"), std::string::npos) << upload->Output();
+  }
+  std::this_thread::sleep_for(milliseconds(200));  // for the last chunks to reach the server
+
+  const auto signalled = Clock::now();
+  server.Signal(SIGTERM);
+  const std::optional<int> exit_code = server.WaitForExit(milliseconds(2000));
+  const std::string log = server.log();
+  ASSERT_TRUE(exit_code.has_value()) << "still running 2 s after SIGTERM\n" << log;
+  EXPECT_EQ(*exit_code, 0) << log;
+  std::printf("exited %.0f ms after SIGTERM\n", Ms(Clock::now() - signalled));
+  EXPECT_EQ(log.find("uploaded"), std::string::npos) << log;
+  size_t abandoned = 0;
+  for (size_t at = log.find("abandoned"); at != std::string::npos;
+       at = log.find("abandoned", at + 1)) {
+    ++abandoned;
+  }
+  EXPECT_EQ(abandoned, 3u) << log;
+}
+
+// 1,000 connections opened, used once and closed: the server still answers and holds no more
+// file descriptors than before (slack for its own housekeeping).
+TEST(Faults, AThousandConnectionsOpenedAndClosedLeakNoFileDescriptors) {
+  ServerProcess server;
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  const auto list = [&](const std::shared_ptr<grpc::Channel>& channel) {
+    auto stub = ::footfall::v1::LevelService::NewStub(channel);
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    ::footfall::v1::ListLevelsResponse response;
+    return stub->ListLevels(&context, {}, &response);
+  };
+  // One connection first, so the baseline holds whatever the first call allocates for good.
+  ASSERT_TRUE(list(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials())).ok());
+  const size_t fds_before = OpenFds(server.pid());
+  for (int i = 0; i < 1000; ++i) {
+    // A local subchannel pool: every channel opens its own TCP connection.
+    grpc::ChannelArguments args;
+    args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+    auto channel =
+        grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args);
+    const grpc::Status status = list(channel);
+    ASSERT_TRUE(status.ok()) << "connection " << i << ": " << status.error_message();
+  }
+  // The server closes each connection when it sees the client's close; give it a moment.
+  size_t fds_after = OpenFds(server.pid());
+  const auto deadline = Clock::now() + milliseconds(10000);
+  while (fds_after > fds_before + 16 && Clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(50));
+    fds_after = OpenFds(server.pid());
+  }
+  std::printf("server fds: %zu before, %zu after 1000 connections\n", fds_before, fds_after);
+  EXPECT_LE(fds_after, fds_before + 16);
+  EXPECT_TRUE(list(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials())).ok());
 }
 
 }  // namespace
