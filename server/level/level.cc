@@ -12,6 +12,8 @@
 #include <limits>
 #include <utility>
 
+#include "server/level/quote_input.h"
+
 namespace footfall::level {
 
 namespace {
@@ -289,8 +291,8 @@ core::StatusOr<std::shared_ptr<const Level>> Level::Build(
   spdlog::debug(
       "level {} v{} ({}): {} triangles ({} degenerate, not in the scene), {} bytes, "
       "built in {:.1f} ms",
-      info.level_id, info.version, source_name, triangle_count, degenerate_count, info.memory_bytes,
-      build_only_ms);
+      QuoteInput(info.level_id), info.version, source_name, triangle_count, degenerate_count,
+      info.memory_bytes, build_only_ms);
   return std::shared_ptr<const Level>(std::move(level));
 }
 
