@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <utility>
 
+#include "server/level/quote_input.h"
+
 namespace footfall::level {
 
 namespace {
@@ -14,8 +16,8 @@ core::Status CheckLayers(const MeshData& mesh, const std::vector<LayerRule>& rul
   for (size_t i = 0; i < rules.size(); ++i) {
     if (rules[i].layer > kMaxLayer) {
       return core::InvalidArgument(source_name + ": layer rule " + std::to_string(i) + " ('" +
-                                   rules[i].pattern + "') layer " + std::to_string(rules[i].layer) +
-                                   " is beyond 31");
+                                   QuoteInput(rules[i].pattern) + "') layer " +
+                                   std::to_string(rules[i].layer) + " is beyond 31");
     }
   }
   for (size_t i = 0; i < mesh.groups.size(); ++i) {
@@ -41,7 +43,8 @@ std::shared_ptr<const Level> LevelStore::Get(std::string_view level_id) const {
 
 core::StatusOr<LevelInfo> LevelStore::Commit(const std::string& level_id, const MeshData& mesh,
                                              const std::vector<LayerRule>& rules,
-                                             const std::string& source_name, double parse_ms) {
+                                             const std::string& source_name, double parse_ms,
+                                             const std::function<core::Status()>& before_swap) {
   if (level_id.empty()) return core::InvalidArgument(source_name + ": empty level id");
   if (core::Status status = CheckLayers(mesh, rules, source_name); !status.ok()) return status;
 
@@ -61,6 +64,10 @@ core::StatusOr<LevelInfo> LevelStore::Commit(const std::string& level_id, const 
   if (!built.ok()) return built.status();
 
   std::shared_ptr<const Level> level = std::move(built).value();
+  if (before_swap) {
+    // Abandoned: the new scene is freed here and the version number is not used up.
+    if (core::Status status = before_swap(); !status.ok()) return status;
+  }
   LevelInfo info = level->info();
   {
     std::unique_lock lock(map_mutex_);

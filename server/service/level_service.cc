@@ -5,6 +5,7 @@
 
 #include <chrono>
 
+#include "server/level/quote_input.h"
 #include "server/service/proto_convert.h"
 #include "server/service/status_map.h"
 
@@ -33,47 +34,102 @@ LevelService::LevelService(level::LevelStore* store, std::filesystem::path asset
 
 grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRequest* request,
                                      pb::LevelInfo* response) {
+  stats_.active_loads.fetch_add(1, std::memory_order_relaxed);
+  struct LoadScope {
+    std::atomic<int64_t>* active;
+    ~LoadScope() { active->fetch_sub(1, std::memory_order_relaxed); }
+  } scope{&stats_.active_loads};
   if (grpc::Status s = CheckLevelId(request->level_id()); !s.ok()) return s;
   auto rules = FromProto(request->layer_rules());
   if (!rules.ok()) return ToGrpcStatus(rules.status());
   auto path = level::ResolveAssetPath(asset_root_, request->path());
   if (!path.ok()) return ToGrpcStatus(path.status());
+  // Messages and log lines name the file by at most 100 characters of its path.
+  const std::string display_name = level::QuoteInput(request->path());
+  const std::string level_id = level::QuoteInput(request->level_id());
   const auto start = std::chrono::steady_clock::now();
-  auto mesh = level::LoadLevelFile(*path, request->path(), load_limits_);
+  auto mesh = level::LoadLevelFile(*path, display_name, load_limits_);
   if (!mesh.ok()) {
-    spdlog::warn("LoadLevel {} refused: {}", request->level_id(), mesh.status().message());
+    spdlog::warn("LoadLevel '{}' refused: {}", level_id, CapStatusMessage(mesh.status().message()));
     return ToGrpcStatus(mesh.status());
   }
   auto info =
-      store_->Commit(request->level_id(), *mesh, *rules, request->path(), MillisecondsSince(start));
+      store_->Commit(request->level_id(), *mesh, *rules, display_name, MillisecondsSince(start));
   if (!info.ok()) return ToGrpcStatus(info.status());
-  spdlog::info("level {} v{} loaded from {}: {} triangles, {:.1f} ms", info->level_id,
-               info->version, request->path(), info->triangle_count, info->build_ms);
+  spdlog::info("level '{}' v{} loaded from {}: {} triangles, {:.1f} ms", level_id, info->version,
+               display_name, info->triangle_count, info->build_ms);
   ToProto(*info, response);
   return grpc::Status::OK;
 }
 
-grpc::Status LevelService::UploadLevel(grpc::ServerContext*,
+bool LevelService::OpenUpload(grpc::ServerContext* context) {
+  std::lock_guard lock(uploads_mutex_);
+  if (shutting_down_) return false;
+  open_uploads_.insert(context);
+  return true;
+}
+
+void LevelService::CloseUpload(grpc::ServerContext* context) {
+  std::lock_guard lock(uploads_mutex_);
+  open_uploads_.erase(context);
+}
+
+void LevelService::BeginShutdown() {
+  std::lock_guard lock(uploads_mutex_);
+  shutting_down_ = true;
+  // Each context stays valid while it is in the set: its handler removes it (under this lock)
+  // before returning.
+  for (grpc::ServerContext* context : open_uploads_) context->TryCancel();
+}
+
+grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
                                        grpc::ServerReader<pb::UploadLevelChunk>* reader,
                                        pb::LevelInfo* response) {
+  if (!OpenUpload(context)) {
+    return ToGrpcStatus({core::StatusCode::kUnavailable, "server is shutting down"});
+  }
+  // Declared before `mesh`, so it runs after the mesh is freed: upload_bytes_held drops to what
+  // the other uploads hold only once this one's memory is gone.
+  struct UploadScope {
+    LevelService* service;
+    grpc::ServerContext* context;
+    int64_t held_bytes = 0;
+    ~UploadScope() {
+      service->stats_.upload_bytes_held.fetch_sub(held_bytes, std::memory_order_relaxed);
+      service->stats_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
+      service->CloseUpload(context);
+    }
+  } scope{this, context};
+  stats_.active_uploads.fetch_add(1, std::memory_order_relaxed);
+
   pb::UploadLevelChunk chunk;
   if (!reader->Read(&chunk) || !chunk.has_header()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "the first UploadLevel message must be a header"};
   }
   const pb::UploadLevelHeader header = chunk.header();
   if (grpc::Status s = CheckLevelId(header.level_id()); !s.ok()) return s;
-  if (header.expected_triangle_count() > limits_.max_triangles) {
+  const std::string level_id = level::QuoteInput(header.level_id());
+  const uint64_t expected = header.expected_triangle_count();  // 0: not given
+  if (expected > limits_.max_triangles) {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED,
-            fmt::format("header.expected_triangle_count is {} (limit {})",
-                        header.expected_triangle_count(), limits_.max_triangles)};
+            fmt::format("header.expected_triangle_count is {} (limit {})", expected,
+                        limits_.max_triangles)};
   }
   auto rules = FromProto(header.layer_rules());
   if (!rules.ok()) return ToGrpcStatus(rules.status());
   const auto start = std::chrono::steady_clock::now();
+  // Grows with the chunks that arrive; never reserved from `expected`, which is only a claim.
   level::MeshData mesh;
-  mesh.indices.reserve(header.expected_triangle_count() * 3);
   uint64_t bytes = 0;
   size_t chunk_index = 0;
+  const auto abandoned = [&](const char* when) {
+    stats_.uploads_abandoned.fetch_add(1, std::memory_order_relaxed);
+    spdlog::warn(
+        "upload of level '{}' abandoned {} after {} chunks, {} triangles (cancelled, past its "
+        "deadline or disconnected): nothing committed",
+        level_id, when, chunk_index, mesh.triangle_count());
+    return grpc::Status(grpc::StatusCode::CANCELLED, "the upload was cancelled");
+  };
   while (reader->Read(&chunk)) {
     if (!chunk.has_mesh()) {
       return {grpc::StatusCode::INVALID_ARGUMENT,
@@ -89,17 +145,46 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext*,
     if (core::Status s = AppendMeshChunk(chunk.mesh(), chunk_index, &mesh); !s.ok()) {
       return ToGrpcStatus(s);
     }
+    const int64_t held =
+        static_cast<int64_t>((mesh.positions.capacity() + mesh.indices.capacity()) * sizeof(float));
+    stats_.upload_bytes_held.fetch_add(held - scope.held_bytes, std::memory_order_relaxed);
+    scope.held_bytes = held;
     if (mesh.triangle_count() > limits_.max_triangles) {
       return {grpc::StatusCode::RESOURCE_EXHAUSTED,
               fmt::format("upload is over {} triangles at chunks[{}]", limits_.max_triangles,
                           chunk_index)};
     }
+    if (expected > 0 && mesh.triangle_count() > expected) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              fmt::format("chunks[{}] brings the upload to {} triangles, more than "
+                          "header.expected_triangle_count {}; nothing was committed",
+                          chunk_index, mesh.triangle_count(), expected)};
+    }
     ++chunk_index;
   }
-  auto info = store_->Commit(header.level_id(), mesh, *rules, "upload:" + header.level_id(),
-                             MillisecondsSince(start));
-  if (!info.ok()) return ToGrpcStatus(info.status());
-  spdlog::info("level {} v{} uploaded: {} chunks, {} triangles, {:.1f} ms", info->level_id,
+  // Read is false both when the client half-closed (the upload is complete) and when the call
+  // broke (cancelled, deadline, connection lost); only the first may commit.
+  if (context->IsCancelled()) return abandoned("while receiving");
+  if (expected > 0 && mesh.triangle_count() != expected) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            fmt::format("the upload ended with {} triangles but header.expected_triangle_count is "
+                        "{}; nothing was committed",
+                        mesh.triangle_count(), expected)};
+  }
+  // The call can still break while the level is built: checked again just before the swap.
+  const auto still_wanted = [&] {
+    return context->IsCancelled()
+               ? core::Status(core::StatusCode::kUnavailable, "the client went away")
+               : core::Status::Ok();
+  };
+  auto info = store_->Commit(header.level_id(), mesh, *rules, "upload:" + level_id,
+                             MillisecondsSince(start), still_wanted);
+  if (!info.ok()) {
+    if (context->IsCancelled()) return abandoned("while building");
+    return ToGrpcStatus(info.status());
+  }
+  stats_.uploads_committed.fetch_add(1, std::memory_order_relaxed);
+  spdlog::info("level '{}' v{} uploaded: {} chunks, {} triangles, {:.1f} ms", level_id,
                info->version, chunk_index, info->triangle_count, info->build_ms);
   ToProto(*info, response);
   return grpc::Status::OK;
@@ -107,11 +192,11 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext*,
 
 grpc::Status LevelService::UnloadLevel(grpc::ServerContext*, const pb::UnloadLevelRequest* request,
                                        pb::UnloadLevelResponse*) {
+  const std::string level_id = level::QuoteInput(request->level_id());
   if (!store_->Unload(request->level_id())) {
-    return {grpc::StatusCode::NOT_FOUND,
-            fmt::format("level '{}' is not loaded", request->level_id())};
+    return ToGrpcStatus(core::NotFound(fmt::format("level '{}' is not loaded", level_id)));
   }
-  spdlog::info("level {} unloaded", request->level_id());
+  spdlog::info("level '{}' unloaded", level_id);
   return grpc::Status::OK;
 }
 
@@ -125,8 +210,8 @@ grpc::Status LevelService::Raycast(grpc::ServerContext*, const pb::RaycastReques
                                    pb::RaycastResponse* response) {
   std::shared_ptr<const level::Level> level = store_->Get(request->level_id());
   if (!level) {
-    return {grpc::StatusCode::NOT_FOUND,
-            fmt::format("level '{}' is not loaded", request->level_id())};
+    return ToGrpcStatus(core::NotFound(
+        fmt::format("level '{}' is not loaded", level::QuoteInput(request->level_id()))));
   }
   std::vector<core::GroundRay> rays;
   if (core::Status s = FromProto(*request, limits_, &rays); !s.ok()) return ToGrpcStatus(s);
