@@ -32,6 +32,7 @@ find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
+find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 and constant-time compare of tokens
 
 # Our own code: warnings as errors. Generated code is compiled without -Werror.
 function(footfall_warnings target)

@@ -12,10 +12,12 @@ build_packages=(
   libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev libbullet-dev
   librsvg2-bin
+  libssl-dev openssl
 )
 runtime_packages=(
   libgrpc++1.51 libgrpc29 libprotobuf32 libembree3-3 libtinygltf2d libspdlog1.10 libfmt9
   ca-certificates
+  libssl3
 )
 
 packages=("${build_packages[@]}")

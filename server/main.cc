@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   bool no_demo = false;
   std::string log_level = "info";
   footfall::service::Limits& limits = options.limits;
+  footfall::service::SecurityOptions& security = options.security;
+  bool no_reflection = false;
 
   CLI::App app{"footfall-server: foot placement as a service (gRPC, Embree)"};
   app.add_option("--listen", options.listen, "host:port (port 0 picks one) or unix:/path")
@@ -39,6 +41,18 @@ int main(int argc, char** argv) {
   app.add_option("--character-idle-s", limits.character_idle_s,
                  "stream: forget characters absent this long (seconds)")
       ->capture_default_str();
+  app.add_option("--tls-cert", security.tls_cert_file, "PEM certificate chain: serve TLS");
+  app.add_option("--tls-key", security.tls_key_file, "PEM private key of --tls-cert");
+  app.add_option("--tls-client-ca", security.tls_client_ca_file,
+                 "PEM CA: require and verify client certificates (mutual TLS)");
+  app.add_flag("--insecure", security.insecure,
+               "allow plaintext on a non-loopback address (logs a warning)");
+  app.add_option("--auth-token-file", security.auth_token_file,
+                 "bearer tokens, one per line (# comments): every call but health needs one; "
+                 "reloaded on SIGHUP");
+  app.add_option("--read-only-token-file", security.read_only_token_file,
+                 "bearer tokens that may stream, correct and raycast, not load/upload/unload");
+  app.add_flag("--no-reflection", no_reflection, "do not serve grpc.reflection");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
@@ -53,6 +67,7 @@ int main(int argc, char** argv) {
     options.startup_levels.emplace_back(level.substr(0, eq), level.substr(eq + 1));
   }
   options.demo_level = !no_demo;
+  security.reflection = !no_reflection;
 
   // Signals are taken by sigwait below; block them before any thread starts so that every
   // thread inherits the mask.
@@ -60,6 +75,7 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   auto server = footfall::service::Server::Start(options);
@@ -78,7 +94,19 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   int signal = 0;
-  sigwait(&signals, &signal);
+  while (sigwait(&signals, &signal) == 0 && signal == SIGHUP) {
+    if (!(*server)->token_auth()) {
+      spdlog::info("SIGHUP: no token files to reload");
+      continue;
+    }
+    const auto reloaded = (*server)->ReloadTokens();
+    if (reloaded.ok()) {
+      spdlog::info("SIGHUP: token files reloaded");
+    } else {
+      spdlog::error("SIGHUP: token files not reloaded, the previous tokens stay: {}",
+                    reloaded.message());
+    }
+  }
   spdlog::info("signal {}: NOT_SERVING, finishing streams, stopping", signal);
   (*server)->Shutdown();
   (*server)->Wait();

@@ -8,10 +8,12 @@ add_library(footfall_service STATIC
   session.cc
   worker_pool.cc
   frame_solver.cc
+  token_auth.cc
+  transport_security.cc
 )
 add_library(footfall::service ALIAS footfall_service)
 footfall_warnings(footfall_service)
 target_include_directories(footfall_service PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(footfall_service PUBLIC footfall::level footfall::core footfall::proto
                       gRPC::grpc++ gRPC::grpc++_reflection fmt::fmt PRIVATE spdlog::spdlog
-                      absl::synchronization)
+                      absl::synchronization OpenSSL::Crypto)

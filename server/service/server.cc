@@ -4,19 +4,35 @@
 #include <fmt/format.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/impl/server_builder_option.h>
+#include <grpcpp/impl/server_builder_plugin.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <thread>
+#include <vector>
 
 #include "server/level/demo_level.h"
 #include "server/level/level_file.h"
+#include "server/service/transport_security.h"
 
 namespace footfall::service {
 namespace {
 
 constexpr const char* kServiceNames[] = {"", "footfall.v1.LevelService",
                                          "footfall.v1.FootPlacementService"};
+
+// Removes the reflection plugin that InitProtoReflectionServerBuilderPlugin registers for every
+// ServerBuilder of the process (--no-reflection).
+class WithoutReflection : public grpc::ServerBuilderOption {
+ public:
+  void UpdateArguments(grpc::ChannelArguments*) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    std::erase_if(*plugins, [](const std::unique_ptr<grpc::ServerBuilderPlugin>& plugin) {
+      return plugin->name() == "proto_server_reflection";
+    });
+  }
+};
 
 void SetServing(grpc::Server* server, bool serving) {
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
@@ -29,6 +45,19 @@ void SetServing(grpc::Server* server, bool serving) {
 core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   std::unique_ptr<Server> s(new Server());
+  // The door first: a server whose security options are wrong loads no level.
+  const SecurityOptions& security = options.security;
+  std::shared_ptr<grpc::AuthMetadataProcessor> processor;
+  if (!security.auth_token_file.empty() || !security.read_only_token_file.empty()) {
+    auto auth = TokenAuth::Create(security.auth_token_file, security.read_only_token_file);
+    if (!auth.ok()) return auth.status();
+    s->auth_ = std::move(*auth);
+    processor = std::make_shared<TokenAuthProcessor>(s->auth_);
+    spdlog::info("token auth on: {} full-access and {} read-only tokens",
+                 s->auth_->full_access_count(), s->auth_->read_only_count());
+  }
+  auto credentials = MakeServerCredentials(security, options.listen, std::move(processor));
+  if (!credentials.ok()) return credentials.status();
   s->device_ = std::make_unique<level::EmbreeDevice>();
   s->store_ = std::make_unique<level::LevelStore>(*s->device_, options.limits.max_levels);
   const size_t threads =
@@ -65,7 +94,8 @@ core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int selected_port = 0;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &selected_port);
+  if (!security.reflection) builder.SetOption(std::make_unique<WithoutReflection>());
+  builder.AddListeningPort(options.listen, *credentials, &selected_port);
   builder.SetMaxReceiveMessageSize(options.limits.max_message_bytes);
   builder.SetMaxSendMessageSize(options.limits.max_message_bytes);
   builder.RegisterService(s->level_service_.get());
@@ -88,6 +118,14 @@ core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
 }
 
 Server::~Server() { Shutdown(); }
+
+core::Status Server::ReloadTokens() {
+  if (!auth_) {
+    return core::Status(core::StatusCode::kInvalidArgument,
+                        "token auth is off (no --auth-token-file or --read-only-token-file)");
+  }
+  return auth_->Reload();
+}
 
 void Server::Shutdown(std::chrono::milliseconds grace) {
   std::call_once(shutdown_once_, [&] {

@@ -1,6 +1,6 @@
 // Server: wires the level store, the worker pool and both services into one gRPC server with
-// grpc.health.v1 and server reflection. main.cc and the service tests both use it, so tests
-// exercise exactly what the binary runs.
+// grpc.health.v1 and server reflection, behind the door of SecurityOptions (TLS, tokens). main.cc
+// and the service tests both use it, so tests exercise exactly what the binary runs.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -18,6 +18,8 @@
 #include "server/service/level_service.h"
 #include "server/service/limits.h"
 #include "server/service/placement_service.h"
+#include "server/service/security_options.h"
+#include "server/service/token_auth.h"
 #include "server/service/worker_pool.h"
 
 namespace footfall::service {
@@ -30,13 +32,16 @@ struct ServerOptions {
   bool demo_level = true;  // serve the embedded demo level as "demo"
   size_t threads = 0;      // worker threads for large frames; 0 = hardware concurrency
   Limits limits;
+  SecurityOptions security;
   core::SolverSettings defaults;
 };
 
 class Server {
  public:
   // Loads the startup levels, opens the port, reports SERVING. Errors: a startup level that
-  // does not load (its status), a port that cannot be bound (UNAVAILABLE). Turns abseil's Mutex
+  // does not load (its status), a port that cannot be bound (UNAVAILABLE), security options
+  // that do not hold together or files they name that cannot be read (INVALID_ARGUMENT, see
+  // transport_security.h and token_auth.h). Turns abseil's Mutex
   // deadlock detection off for the process: a debugging aid that Debian's abseil leaves on and
   // gRPC pays for on every lock (2 to 4% of server CPU under load, docs/PERFORMANCE.md).
   static core::StatusOr<std::unique_ptr<Server>> Start(const ServerOptions& options);
@@ -52,6 +57,12 @@ class Server {
   // Blocks until Shutdown has been called and the server has stopped.
   void Wait();
 
+  // Reads the token files again (SIGHUP): new tokens are accepted and removed ones refused from
+  // the next call on; on an error the previous tokens stay. kInvalidArgument when token auth is
+  // off or a file does not read (the message names the file and line, never a token).
+  core::Status ReloadTokens();
+  bool token_auth() const { return auth_ != nullptr; }
+
   level::LevelStore& levels() { return *store_; }
   const PlacementStats& placement_stats() const { return placement_->stats(); }
 
@@ -62,6 +73,7 @@ class Server {
   std::unique_ptr<WorkerPool> pool_;
   std::unique_ptr<LevelService> level_service_;
   std::unique_ptr<PlacementService> placement_;
+  std::shared_ptr<TokenAuth> auth_;  // null when no token file is given
   std::unique_ptr<grpc::Server> server_;
   std::string address_;
   int port_ = 0;
