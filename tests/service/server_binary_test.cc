@@ -9,10 +9,14 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "footfall/v1/level.grpc.pb.h"
 #include "footfall/v1/placement.grpc.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
@@ -203,6 +207,104 @@ TEST(ServerBinary, BadFlagsAreRefused) {
   EXPECT_EQ(server.WaitForAddress(), "");
   EXPECT_NE(server.Wait(), 0);
   EXPECT_THAT(server.log(), HasSubstr("ID=PATH"));
+}
+
+// A folder of its own under /tmp, removed with the object.
+class ScratchFolder {
+ public:
+  ScratchFolder() {
+    char pattern[] = "/tmp/footfall-binary-test-XXXXXX";
+    path_ = mkdtemp(pattern);
+  }
+  ~ScratchFolder() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  std::string Write(const std::string& name, const std::string& contents) const {
+    const std::filesystem::path file = path_ / name;
+    std::ofstream(file, std::ios::binary) << contents;
+    return file.string();
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+grpc::Status ListLevels(const std::shared_ptr<grpc::Channel>& channel, const std::string& token) {
+  auto stub = pb::LevelService::NewStub(channel);
+  grpc::ClientContext context;
+  SetDeadline(&context, 5000);
+  if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
+  pb::ListLevelsResponse response;
+  return stub->ListLevels(&context, {}, &response);
+}
+
+TEST(ServerBinary, SighupReloadsTheTokenFileAndNoTokenIsEverLogged) {
+  ScratchFolder scratch;
+  const std::string tokens = scratch.Write("tokens", "# operators\nold-token-5a1f\n");
+  ServerProcess server({"--listen", "127.0.0.1:0", "--auth-token-file", tokens});
+  const std::string address = server.WaitForAddress();
+  ASSERT_FALSE(address.empty()) << server.log();
+  auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+  EXPECT_EQ(Health(channel, ""), health::HealthCheckResponse::SERVING);  // needs no token
+  EXPECT_EQ(ListLevels(channel, "").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(ListLevels(channel, "old-token-5a1f").ok());
+
+  scratch.Write("tokens", "new-token-9c3e\n");
+  server.Signal(SIGHUP);
+  // The reload happens on the signal thread: wait (bounded) until the new token is taken.
+  bool reloaded = false;
+  for (int attempt = 0; attempt < 200 && !reloaded; ++attempt) {
+    reloaded = ListLevels(channel, "new-token-9c3e").ok();
+    if (!reloaded) std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  EXPECT_TRUE(reloaded);
+  EXPECT_EQ(ListLevels(channel, "old-token-5a1f").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+
+  server.Signal(SIGTERM);
+  EXPECT_EQ(server.Wait(), 0) << server.log();
+  EXPECT_THAT(server.log(), HasSubstr("SIGHUP: token files reloaded"));
+  EXPECT_THAT(server.log(), Not(HasSubstr("old-token-5a1f")));
+  EXPECT_THAT(server.log(), Not(HasSubstr("new-token-9c3e")));
+}
+
+TEST(ServerBinary, NoReflectionTurnsReflectionOff) {
+  ServerProcess server({"--listen", "127.0.0.1:0", "--no-reflection"});
+  const std::string address = server.WaitForAddress();
+  ASSERT_FALSE(address.empty()) << server.log();
+  auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+  EXPECT_EQ(Health(channel, ""), health::HealthCheckResponse::SERVING);
+  auto stub = reflection::ServerReflection::NewStub(channel);
+  grpc::ClientContext context;
+  SetDeadline(&context);
+  auto stream = stub->ServerReflectionInfo(&context);
+  reflection::ServerReflectionRequest request;
+  request.set_list_services("*");
+  stream->Write(request);
+  reflection::ServerReflectionResponse response;
+  EXPECT_FALSE(stream->Read(&response));
+  EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  server.Signal(SIGTERM);
+  EXPECT_EQ(server.Wait(), 0) << server.log();
+}
+
+TEST(ServerBinary, PlaintextOnANonLoopbackAddressNeedsInsecure) {
+  {
+    ServerProcess refused({"--listen", "0.0.0.0:0"});
+    EXPECT_EQ(refused.WaitForAddress(), "");
+    EXPECT_NE(refused.Wait(), 0);
+    EXPECT_THAT(refused.log(), HasSubstr("refusing to serve plaintext on 0.0.0.0:0"));
+    EXPECT_THAT(refused.log(), HasSubstr("--insecure"));
+  }
+  ServerProcess server({"--listen", "0.0.0.0:0", "--insecure"});
+  const std::string address = server.WaitForAddress();
+  ASSERT_FALSE(address.empty()) << server.log();
+  EXPECT_THAT(server.log(), HasSubstr("PLAINTEXT"));
+  const std::string port = address.substr(address.rfind(':') + 1);
+  auto channel = grpc::CreateChannel("127.0.0.1:" + port, grpc::InsecureChannelCredentials());
+  EXPECT_EQ(Health(channel, ""), health::HealthCheckResponse::SERVING);
+  server.Signal(SIGTERM);
+  EXPECT_EQ(server.Wait(), 0) << server.log();
 }
 
 }  // namespace
