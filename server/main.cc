@@ -101,7 +101,8 @@ int main(int argc, char** argv) {
     }
     const auto reloaded = (*server)->ReloadTokens();
     if (reloaded.ok()) {
-      spdlog::info("SIGHUP: token files reloaded");
+      spdlog::info("SIGHUP: token files reloaded: {} full-access and {} read-only tokens",
+                   (*server)->token_counts().first, (*server)->token_counts().second);
     } else {
       spdlog::error("SIGHUP: token files not reloaded, the previous tokens stay: {}",
                     reloaded.message());

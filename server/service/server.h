@@ -62,6 +62,11 @@ class Server {
   // off or a file does not read (the message names the file and line, never a token).
   core::Status ReloadTokens();
   bool token_auth() const { return auth_ != nullptr; }
+  // (full-access, read-only) tokens in force; (0, 0) when token auth is off.
+  std::pair<size_t, size_t> token_counts() const {
+    if (!auth_) return {0, 0};
+    return {auth_->full_access_count(), auth_->read_only_count()};
+  }
 
   level::LevelStore& levels() { return *store_; }
   const PlacementStats& placement_stats() const { return placement_->stats(); }

@@ -118,10 +118,6 @@ core::StatusOr<std::vector<std::string>> ReadTokenFile(const std::filesystem::pa
     }
     tokens.emplace_back(line);
   }
-  if (tokens.empty()) {
-    return Invalid(fmt::format("token file {}: no token in it (only blank lines and # comments)",
-                               path.string()));
-  }
   return tokens;
 }
 
@@ -134,6 +130,13 @@ core::StatusOr<std::unique_ptr<TokenAuth>> TokenAuth::Create(std::filesystem::pa
       new TokenAuth(std::move(full_access_file), std::move(read_only_file)));
   auto tokens = auth->Read();
   if (!tokens.ok()) return tokens.status();
+  if ((*tokens)->full_access.empty() && (*tokens)->read_only.empty()) {
+    return Invalid(
+        fmt::format("no token in {}{}{} (only blank lines and # comments): no call could be made",
+                    auth->full_access_file_.string(),
+                    auth->full_access_file_.empty() || auth->read_only_file_.empty() ? "" : " or ",
+                    auth->read_only_file_.string()));
+  }
   auth->tokens_ = std::move(*tokens);
   return auth;
 }

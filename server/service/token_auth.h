@@ -39,18 +39,21 @@
 
 namespace footfall::service {
 
-// The tokens of one file, in file order. Errors (kInvalidArgument) name the file and the line,
-// never the token: an unreadable file, a file over 1 MiB, a file with no token, a token with a
-// character outside 0x21..0x7E or longer than 4096 characters.
+// The tokens of one file, in file order (none when it holds only blank lines and comments).
+// Errors (kInvalidArgument) name the file and the line, never the token: an unreadable file, a
+// file over 1 MiB, a token with a character outside 0x21..0x7E or longer than 4096 characters.
 core::StatusOr<std::vector<std::string>> ReadTokenFile(const std::filesystem::path& path);
 
 class TokenAuth {
  public:
-  // Reads both files; either path may be empty (not given), not both. Errors as ReadTokenFile.
+  // Reads both files; either path may be empty (not given), not both. Errors as ReadTokenFile,
+  // and no token in either file (a server nobody could call is a configuration mistake).
   static core::StatusOr<std::unique_ptr<TokenAuth>> Create(std::filesystem::path full_access_file,
                                                            std::filesystem::path read_only_file);
 
-  // Reads the files again and swaps the token sets. On any error the previous tokens stay.
+  // Reads the files again and swaps the token sets. On an error (a file that does not read or
+  // holds a bad line) the previous tokens stay. A file emptied of tokens revokes them all: the
+  // way to withdraw the last token of a kind, so it is not an error (an empty set refuses all).
   core::Status Reload();
 
   // The verdict for one call: `method` is the call's path ("/footfall.v1.LevelService/LoadLevel"),

@@ -13,4 +13,4 @@ add_dependencies(footfall_server_binary_tests footfall-server)
 footfall_add_test(footfall_security_tests
   SOURCES security_test.cc
   LIBS footfall::service
-  LABELS "service;security")
+  LABELS service)

@@ -390,12 +390,21 @@ TEST_F(SecurityTest, ReloadTakesNewTokensAndDropsRemovedOnes) {
   EXPECT_EQ(ListLevelsWith(channel, std::string(kFullToken)).error_code(),
             grpc::StatusCode::UNAUTHENTICATED);
 
-  // A file that no longer reads keeps the tokens that were in force.
-  scratch_.Write("tokens", "# nothing but a comment\n");
+  // A file with a bad line keeps the tokens that were in force, and says where the line is.
+  scratch_.Write("tokens", "new-token-2\nnot a token\n");
   core::Status failed = server_->ReloadTokens();
   EXPECT_FALSE(failed.ok());
-  EXPECT_THAT(failed.message(), HasSubstr("no token"));
+  EXPECT_THAT(failed.message(), HasSubstr("line 2"));
   EXPECT_TRUE(ListLevelsWith(channel, std::string("new-token-1")).ok());
+  EXPECT_EQ(ListLevelsWith(channel, std::string("new-token-2")).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+
+  // Emptying a file revokes its last token (the read-only file still holds one).
+  scratch_.Write("tokens", "# all full-access tokens withdrawn\n");
+  ASSERT_TRUE(server_->ReloadTokens().ok());
+  EXPECT_EQ(ListLevelsWith(channel, std::string("new-token-1")).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(ListLevelsWith(channel, std::string(kReadOnlyToken)).ok());
 }
 
 TEST_F(SecurityTest, TokensWorkOverMutualTlsAndOnAUnixSocket) {
@@ -520,8 +529,12 @@ TEST(TokenFile, ErrorsNameTheFileAndLineButNeverTheToken) {
   EXPECT_THAT(spaced.status().message(), Not(HasSubstr("secret")));
 
   auto empty = service::ReadTokenFile(dir.Write("empty", "# only comments\n\n"));
-  ASSERT_FALSE(empty.ok());
-  EXPECT_THAT(empty.status().message(), HasSubstr("no token"));
+  ASSERT_TRUE(empty.ok());
+  EXPECT_TRUE(empty->empty());
+  // But a server started with no token at all is a mistake.
+  auto none = service::TokenAuth::Create(dir.path() / "empty", "");
+  ASSERT_FALSE(none.ok());
+  EXPECT_THAT(none.status().message(), HasSubstr("no token in"));
 
   auto missing = service::ReadTokenFile(dir.path() / "absent");
   ASSERT_FALSE(missing.ok());
