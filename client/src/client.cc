@@ -82,9 +82,23 @@ Result<std::unique_ptr<Client>> Client::Connect(const std::string& address,
   if (options.reconnect_min.count() <= 0 || options.reconnect_max < options.reconnect_min) {
     return Invalid("reconnect_min must be positive and at most reconnect_max");
   }
+  for (size_t i = 0; i < options.auth_token.size(); ++i) {
+    const auto c = static_cast<unsigned char>(options.auth_token[i]);
+    if (c < 0x21 || c > 0x7E) {
+      return Invalid(fmt::format(
+          "auth_token character {} is 0x{:02X} (a token is visible ASCII, 0x21 to 0x7E)", i + 1,
+          c));
+    }
+  }
+  const bool tls = options.tls || !options.tls_root_certs_pem.empty() ||
+                   !options.tls_client_cert_pem.empty() || !options.tls_client_key_pem.empty();
+  if (options.tls_client_cert_pem.empty() != options.tls_client_key_pem.empty()) {
+    return Invalid("tls_client_cert_pem and tls_client_key_pem go together (both or neither)");
+  }
   auto core = std::make_shared<client::ClientCore>();
   core->address = address;
   core->options = options;
+  core->bearer = "Bearer " + options.auth_token;
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(options.max_message_bytes);
   args.SetMaxSendMessageSize(options.max_message_bytes);
@@ -93,7 +107,18 @@ Result<std::unique_ptr<Client>> Client::Connect(const std::string& address,
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, min_ms);
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, min_ms);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, max_ms);
-  core->channel = grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (tls) {
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = options.tls_root_certs_pem;  // empty: gRPC's default roots
+    ssl.pem_cert_chain = options.tls_client_cert_pem;
+    ssl.pem_private_key = options.tls_client_key_pem;
+    credentials = grpc::SslCredentials(ssl);
+    if (!options.tls_server_name.empty()) {
+      args.SetSslTargetNameOverride(options.tls_server_name);
+    }
+  }
+  core->channel = grpc::CreateCustomChannel(address, credentials, args);
   core->levels = pb::LevelService::NewStub(core->channel);
   core->placement = pb::FootPlacementService::NewStub(core->channel);
   if (options.connect_timeout.count() > 0) {
@@ -101,8 +126,12 @@ Result<std::unique_ptr<Client>> Client::Connect(const std::string& address,
         core->channel->WaitForConnected(std::chrono::system_clock::now() + options.connect_timeout);
     if (!connected && options.require_connection) {
       return Status(StatusCode::kUnavailable,
-                    fmt::format("no footfall server at {} within {} ms", address,
-                                options.connect_timeout.count()));
+                    fmt::format("no footfall server at {} within {} ms{}", address,
+                                options.connect_timeout.count(),
+                                tls ? " (over TLS: or the server's certificate is not signed by "
+                                      "tls_root_certs_pem, does not name the host, or the server "
+                                      "refused this client's certificate)"
+                                    : ""));
     }
   }
   return std::unique_ptr<Client>(new Client(std::move(core)));
@@ -118,6 +147,7 @@ bool Client::connected() const { return core_->channel->GetState(false) == GRPC_
 Result<LevelInfo> Client::LoadLevel(const LoadLevelRequest& request,
                                     std::optional<std::chrono::milliseconds> timeout) {
   grpc::ClientContext context;
+  core_->Authorize(&context);
   SetDeadline(&context, timeout.value_or(core_->options.level_timeout));
   pb::LoadLevelRequest proto;
   client::ToProto(request, &proto);
@@ -139,6 +169,7 @@ Result<LevelInfo> Client::UploadLevel(const UploadLevelRequest& request, EngineF
     max_vertices = std::max(max_vertices, request.meshes[i].positions.size() / 3);
   }
   grpc::ClientContext context;
+  core_->Authorize(&context);
   SetDeadline(&context, timeout.value_or(core_->options.level_timeout));
   pb::LevelInfo answer;
   std::unique_ptr<grpc::ClientWriter<pb::UploadLevelChunk>> writer =
@@ -171,6 +202,7 @@ Result<LevelInfo> Client::UploadLevel(const UploadLevelRequest& request, EngineF
 Result<std::vector<LevelInfo>> Client::ListLevels(
     std::optional<std::chrono::milliseconds> timeout) {
   grpc::ClientContext context;
+  core_->Authorize(&context);
   SetDeadline(&context, timeout.value_or(core_->options.call_timeout));
   pb::ListLevelsResponse answer;
   if (Status s = FromGrpc(core_->levels->ListLevels(&context, {}, &answer)); !s.ok()) return s;
@@ -182,6 +214,7 @@ Result<std::vector<LevelInfo>> Client::ListLevels(
 Status Client::UnloadLevel(const std::string& level_id,
                            std::optional<std::chrono::milliseconds> timeout) {
   grpc::ClientContext context;
+  core_->Authorize(&context);
   SetDeadline(&context, timeout.value_or(core_->options.call_timeout));
   pb::UnloadLevelRequest request;
   request.set_level_id(level_id);
@@ -193,6 +226,7 @@ Result<RaycastResult> Client::Raycast(const std::string& level_id, const std::ve
                                       EngineFrame frame,
                                       std::optional<std::chrono::milliseconds> timeout) {
   grpc::ClientContext context;
+  core_->Authorize(&context);
   SetDeadline(&context, timeout.value_or(core_->options.call_timeout));
   pb::RaycastRequest request;
   request.set_level_id(level_id);

@@ -20,6 +20,13 @@ struct ClientCore {
   std::shared_ptr<grpc::Channel> channel;
   std::unique_ptr<::footfall::v1::LevelService::Stub> levels;
   std::unique_ptr<::footfall::v1::FootPlacementService::Stub> placement;
+
+  // Every call and stream of this client goes through here before it starts: it carries
+  // `authorization: Bearer TOKEN` when ClientOptions::auth_token is set.
+  void Authorize(grpc::ClientContext* context) const {
+    if (!options.auth_token.empty()) context->AddMetadata("authorization", bearer);
+  }
+  std::string bearer;  // "Bearer " + options.auth_token, built once by Connect
 };
 
 // grpc::Status -> Status (the codes share their values).

@@ -244,8 +244,19 @@ void ff_client_options_init(ff_client_options* options) {
   options->reconnect_max_ms = static_cast<int32_t>(d.reconnect_max.count());
 }
 
+void ff_client_security_init(ff_client_security* security) {
+  if (!security) return;
+  *security = ff_client_security{};
+}
+
 ff_status ff_client_connect(const char* address, const ff_client_options* options, ff_client** out,
                             char* error, size_t error_size) {
+  return ff_client_connect_secure(address, options, nullptr, out, error, error_size);
+}
+
+ff_status ff_client_connect_secure(const char* address, const ff_client_options* options,
+                                   const ff_client_security* security, ff_client** out, char* error,
+                                   size_t error_size) {
   try {
     if (out) *out = nullptr;
     if (!address || !out) {
@@ -262,6 +273,15 @@ ff_status ff_client_connect(const char* address, const ff_client_options* option
     co.level_timeout = std::chrono::milliseconds(o.level_timeout_ms);
     co.reconnect_min = std::chrono::milliseconds(o.reconnect_min_ms);
     co.reconnect_max = std::chrono::milliseconds(o.reconnect_max_ms);
+    if (security) {
+      const auto text = [](const char* s) { return s ? std::string(s) : std::string(); };
+      co.tls = security->tls != 0;
+      co.tls_root_certs_pem = text(security->tls_root_certs_pem);
+      co.tls_client_cert_pem = text(security->tls_client_cert_pem);
+      co.tls_client_key_pem = text(security->tls_client_key_pem);
+      co.tls_server_name = text(security->tls_server_name);
+      co.auth_token = text(security->auth_token);
+    }
     auto client = footfall::Client::Connect(address, co);
     if (!client.ok()) {
       CopyString(client.status().message(), error, error_size);

@@ -30,9 +30,9 @@ uint64_t SeedFor(const void* self) {
 
 // ---- StreamReactor ------------------------------------------------------------------------------
 
-StreamReactor::StreamReactor(SessionCore* core, pb::FootPlacementService::Stub* stub)
-    : core_(core) {
-  stub->async()->StreamCorrections(context_.get(), this);
+StreamReactor::StreamReactor(SessionCore* core, const ClientCore& client) : core_(core) {
+  client.Authorize(context_.get());
+  client.placement->async()->StreamCorrections(context_.get(), this);
   AddHold();  // writes are started from engine threads: see the class comment
 }
 
@@ -104,7 +104,7 @@ void SessionCore::StartStream() {
   }
   // Once bound to a call, a reactor must be started: it is published and begun even if a
   // Shutdown comes in between (Shutdown joins this thread first, then cancels stream_).
-  auto stream = std::make_shared<StreamReactor>(this, client_->placement.get());
+  auto stream = std::make_shared<StreamReactor>(this, *client_);
   {
     std::lock_guard lock(mutex_);
     ++live_streams_;

@@ -42,7 +42,8 @@ class SessionCore;
 // makes gRPC 1.51 free that queue twice (seen under AddressSanitizer).
 class StreamReactor final : public grpc::ClientBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
  public:
-  StreamReactor(SessionCore* core, pb::FootPlacementService::Stub* stub);
+  // Starts the call on `client`'s stub, with its authorization.
+  StreamReactor(SessionCore* core, const ClientCore& client);
   // Releases the call, then tells the core (its last use of it).
   ~StreamReactor() override;
   // Starts the call; `self` keeps this object alive until OnDone.

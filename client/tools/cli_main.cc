@@ -5,7 +5,10 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <tuple>
 
 #include "footfall/v1/level.grpc.pb.h"
 #include "footfall/v1/placement.grpc.pb.h"
@@ -35,6 +38,29 @@ int Report(const grpc::Status& status, const google::protobuf::Message& answer) 
   return 0;
 }
 
+// Reads the whole file into `contents`; false when it cannot be read.
+bool ReadFile(const std::string& path, std::string* contents) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::stringstream s;
+  s << in.rdbuf();
+  *contents = s.str();
+  return true;
+}
+
+// The first line of a token file that is neither blank nor a # comment, trimmed.
+std::string FirstToken(const std::string& text) {
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const size_t begin = line.find_first_not_of(" \t\r");
+    if (begin == std::string::npos || line[begin] == '#') continue;
+    const size_t end = line.find_last_not_of(" \t\r");
+    return line.substr(begin, end - begin + 1);
+  }
+  return "";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -43,6 +69,14 @@ int main(int argc, char** argv) {
   CLI::App app{"footfall-cli: talk to a footfall server"};
   app.add_option("--server", server, "address (host:port or unix:/path)")->capture_default_str();
   app.add_option("--timeout-ms", timeout_ms, "deadline of each call")->capture_default_str();
+  std::string tls_ca, tls_cert, tls_key, token_file;
+  bool tls = false;
+  app.add_flag("--tls", tls, "TLS with gRPC's default roots (implied by --tls-ca/--tls-cert)");
+  app.add_option("--tls-ca", tls_ca, "PEM roots that verify the server (TLS)");
+  app.add_option("--tls-cert", tls_cert, "PEM client certificate (mutual TLS), with --tls-key");
+  app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
+  app.add_option("--token-file", token_file,
+                 "send the file's first token as 'authorization: Bearer TOKEN'");
   app.require_subcommand(1);
 
   auto* health = app.add_subcommand("health", "grpc.health.v1 Check of the whole server");
@@ -68,11 +102,34 @@ int main(int argc, char** argv) {
   correct->add_option("z", z)->required();
   CLI11_PARSE(app, argc, argv);
 
-  auto channel = grpc::CreateChannel(server, grpc::InsecureChannelCredentials());
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (tls || !tls_ca.empty() || !tls_cert.empty() || !tls_key.empty()) {
+    grpc::SslCredentialsOptions ssl;
+    for (const auto& [flag, file, pem] :
+         {std::tuple{"--tls-ca", &tls_ca, &ssl.pem_root_certs},
+          std::tuple{"--tls-cert", &tls_cert, &ssl.pem_cert_chain},
+          std::tuple{"--tls-key", &tls_key, &ssl.pem_private_key}}) {
+      if (!file->empty() && !ReadFile(*file, pem)) {
+        std::fprintf(stderr, "%s %s: cannot read it\n", flag, file->c_str());
+        return 2;
+      }
+    }
+    credentials = grpc::SslCredentials(ssl);
+  }
+  std::string token;
+  if (!token_file.empty()) {
+    std::string text;
+    if (!ReadFile(token_file, &text) || (token = FirstToken(text)).empty()) {
+      std::fprintf(stderr, "--token-file %s: cannot read a token from it\n", token_file.c_str());
+      return 2;
+    }
+  }
+  auto channel = grpc::CreateChannel(server, credentials);
   auto level_stub = pb::LevelService::NewStub(channel);
   auto placement_stub = pb::FootPlacementService::NewStub(channel);
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(timeout_ms));
+  if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
 
   if (*health) {
     auto stub = grpc::health::v1::Health::NewStub(channel);

@@ -23,6 +23,13 @@ footfall_add_test(footfall_client_tests
   LABELS client)
 add_dependencies(footfall_client_tests footfall-server footfall_c_abi_smoke)
 
+# The client library and the C ABI over mutual TLS with bearer tokens (openssl-made certificates).
+footfall_add_test(footfall_client_security_tests
+  SOURCES client_security_test.cc
+  LIBS footfall::client
+  LABELS client)
+add_dependencies(footfall_client_security_tests footfall-server footfall_c_abi_smoke footfall-cli)
+
 # find_package(footfall) from a project outside the tree, against a client-only install.
 add_test(NAME footfall_client_find_package
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}

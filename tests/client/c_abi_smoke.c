@@ -1,7 +1,10 @@
 /* A C99 program on the footfall C ABI alone, as an engine binding uses it: connect, upload a
  * floor in Unity's frame, list and raycast, open a session, correct a frame with a bad
  * character (its own error, the rest answered), stream frames and read the newest answer.
- * Usage: footfall_c_abi_smoke HOST:PORT. Prints "c_abi_smoke: ok" and exits 0 on success. */
+ * Usage: footfall_c_abi_smoke HOST:PORT [CA.pem CLIENT.pem CLIENT.key TOKEN]: with the four
+ * more arguments it connects over mutual TLS with a bearer token (ff_client_connect_secure), after
+ * showing that the same connection without the token is refused with FF_UNAUTHENTICATED.
+ * Prints "c_abi_smoke: ok" and exits 0 on success. */
 #define _POSIX_C_SOURCE 199309L /* nanosleep */
 
 #include <math.h>
@@ -42,6 +45,20 @@ static ff_foot_pose Foot(float x, float z) {
   return f;
 }
 
+/* The whole file into `buffer` (NUL-terminated); 0 when it cannot be read or does not fit. */
+static int ReadFile(const char* path, char* buffer, size_t size) {
+  FILE* file = fopen(path, "rb");
+  size_t n;
+  if (!file) return 0;
+  n = fread(buffer, 1, size - 1, file);
+  fclose(file);
+  if (n == 0 || n == size - 1) return 0;
+  buffer[n] = '\0';
+  return 1;
+}
+
+static char ca_pem[16384], cert_pem[16384], key_pem[16384];
+
 int main(int argc, char** argv) {
   ff_client* client = NULL;
   ff_session* session = NULL;
@@ -66,7 +83,37 @@ int main(int argc, char** argv) {
   const float floor_positions[] = {-20, 0, -20, 20, 0, -20, 20, 0, 20, -20, 0, 20};
   const uint32_t floor_indices[] = {0, 2, 1, 0, 3, 2};
 
-  CHECK(argc == 2, "usage: footfall_c_abi_smoke HOST:PORT");
+  ff_client_security security;
+  const ff_client_security* secure = NULL;
+  CHECK(argc == 2 || argc == 6,
+        "usage: footfall_c_abi_smoke HOST:PORT [CA.pem CLIENT.pem CLIENT.key TOKEN]");
+  if (argc == 6) {
+    CHECK(ReadFile(argv[2], ca_pem, sizeof ca_pem), "read the CA");
+    CHECK(ReadFile(argv[3], cert_pem, sizeof cert_pem), "read the client certificate");
+    CHECK(ReadFile(argv[4], key_pem, sizeof key_pem), "read the client key");
+    ff_client_security_init(&security);
+    CHECK(security.tls == 0 && security.auth_token == NULL, "security defaults");
+    security.tls_root_certs_pem = ca_pem;
+    security.tls_client_cert_pem = cert_pem;
+    security.tls_client_key_pem = key_pem;
+    /* Mutual TLS without the token: connected, and every call refused as unauthenticated. */
+    status = ff_client_connect_secure(argv[1], NULL, &security, &client, error, sizeof error);
+    if (status != FF_OK) fprintf(stderr, "connect without token: %s\n", error);
+    CHECK(status == FF_OK, "connect without token");
+    CHECK(ff_client_list_levels(client, levels, 8, &level_count) == FF_UNAUTHENTICATED,
+          "a call without the token is unauthenticated");
+    ff_client_close(client);
+    client = NULL;
+    /* A client certificate without its key is refused before anything is sent. */
+    security.tls_client_key_pem = NULL;
+    CHECK(ff_client_connect_secure(argv[1], NULL, &security, &client, error, sizeof error) ==
+                  FF_INVALID_ARGUMENT &&
+              client == NULL,
+          "certificate without key");
+    security.tls_client_key_pem = key_pem;
+    security.auth_token = argv[5];
+    secure = &security;
+  }
   CHECK(ff_abi_version() == FF_ABI_VERSION, "abi version");
   CHECK(strcmp(ff_status_name(FF_NOT_FOUND), "NOT_FOUND") == 0, "status name");
 
@@ -80,7 +127,7 @@ int main(int argc, char** argv) {
     CHECK(status == FF_UNAVAILABLE && none == NULL && strlen(error) > 0, "connect to nothing");
   }
 
-  status = ff_client_connect(argv[1], NULL, &client, error, sizeof error);
+  status = ff_client_connect_secure(argv[1], NULL, secure, &client, error, sizeof error);
   if (status != FF_OK) fprintf(stderr, "connect: %s\n", error);
   CHECK(status == FF_OK && client != NULL, "connect");
 

@@ -5,6 +5,14 @@
 //   if (!client.ok()) { log(client.status().ToString()); return; }
 //   auto session = (*client)->OpenSession({.level_id = "demo"});
 //
+// Over TLS with a client certificate and a token (see the server's --tls-* flags):
+//   footfall::ClientOptions options;
+//   options.tls_root_certs_pem = ReadFile("ca.pem");
+//   options.tls_client_cert_pem = ReadFile("client.pem");
+//   options.tls_client_key_pem = ReadFile("client.key");
+//   options.auth_token = "s3cret";
+//   auto client = footfall::Client::Connect("footfall.internal:50051", options);
+//
 // Deadlines: every call has one (ClientOptions::call_timeout, or level_timeout for LoadLevel
 // and UploadLevel, or the call's own `timeout`); no call waits longer. Errors come back as a
 // Status (status.h), never as an exception.
@@ -54,6 +62,21 @@ struct ClientOptions {
   // 1 s growing to 120 s, far too slow for a sidecar that restarts).
   std::chrono::milliseconds reconnect_min{100};
   std::chrono::milliseconds reconnect_max{2000};
+
+  // Transport security: TLS when `tls` is true or any PEM below is given, else plaintext.
+  bool tls = false;
+  // PEM root certificates that verify the server's certificate; empty = gRPC's default roots.
+  std::string tls_root_certs_pem;
+  // PEM certificate chain and private key this client presents (mutual TLS): both or neither.
+  std::string tls_client_cert_pem;
+  std::string tls_client_key_pem;
+  // The name the server's certificate must carry when it is not the host of the address (e.g.
+  // an IP address and a certificate for "footfall.internal"); empty = the address's host.
+  std::string tls_server_name;
+  // Sent as `authorization: Bearer TOKEN` on every call and stream; empty = none. Visible ASCII
+  // (0x21 to 0x7E). The server refuses calls without a token it accepts with kUnauthenticated,
+  // and level changes with a read-only token with kPermissionDenied.
+  std::string auth_token;
 };
 
 class FOOTFALL_API Client {

@@ -5,6 +5,8 @@
  *   ff_client* client = NULL;
  *   char error[256];
  *   if (ff_client_connect("127.0.0.1:50051", NULL, &client, error, sizeof error) != FF_OK) ...
+ *   (over TLS with a token: ff_client_security_init(&security); security.tls_root_certs_pem =
+ *    ca_pem; security.auth_token = token; ff_client_connect_secure(address, NULL, &security, ...))
  *   ff_session_options options;
  *   ff_session_options_init(&options);
  *   options.level_id = "demo";
@@ -116,6 +118,29 @@ FOOTFALL_API void ff_client_options_init(ff_client_options* options);
  * NULL, the message is written there (NUL-terminated, truncated to error_size). */
 FOOTFALL_API ff_status ff_client_connect(const char* address, const ff_client_options* options,
                                          ff_client** out, char* error, size_t error_size);
+/* Transport security and token of a connection (footfall::ClientOptions has the same fields).
+ * Strings are NUL-terminated PEM text or token, not file paths; NULL or "" = not given. */
+typedef struct ff_client_security {
+  int tls;                         /* non-zero: TLS even when no PEM is given. Default 0 */
+  const char* tls_root_certs_pem;  /* verify the server with these roots; NULL = gRPC's */
+  const char* tls_client_cert_pem; /* present this certificate chain (mutual TLS) ... */
+  const char* tls_client_key_pem;  /* ... with this private key: both or neither */
+  const char* tls_server_name;     /* the name the server's certificate carries; NULL = host */
+  const char* auth_token;          /* sent as "authorization: Bearer TOKEN" on every call */
+} ff_client_security;
+
+/* Fills the defaults (plaintext, no token). */
+FOOTFALL_API void ff_client_security_init(ff_client_security* security);
+
+/* ff_client_connect with transport security and a token; `security` may be NULL (the same as
+ * ff_client_connect). TLS is used when security->tls is non-zero or any PEM is given.
+ * FF_INVALID_ARGUMENT for a certificate without its key (or the reverse) or a token with a
+ * character outside visible ASCII. Calls the server refuses for their token fail with
+ * FF_UNAUTHENTICATED (no or unknown token) or FF_PERMISSION_DENIED (read-only token). */
+FOOTFALL_API ff_status ff_client_connect_secure(const char* address,
+                                                const ff_client_options* options,
+                                                const ff_client_security* security, ff_client** out,
+                                                char* error, size_t error_size);
 /* Frees the handle. Sessions opened from it stay valid (they hold their own channel). NULL ok. */
 FOOTFALL_API void ff_client_close(ff_client* client);
 /* Message of the last failed call on this client; "" after a success. Owned by the handle. */
