@@ -27,4 +27,9 @@ EXPOSE 50051
 HEALTHCHECK --interval=10s --timeout=3s --start-period=20s --retries=3 \
   CMD ["footfall-cli", "--server", "127.0.0.1:50051", "--timeout-ms", "2000", "health"]
 STOPSIGNAL SIGTERM
-ENTRYPOINT ["footfall-server", "--listen", "0.0.0.0:50051", "--asset-root", "/assets"]
+# Inside the container the server must listen on 0.0.0.0 to be reached through the published
+# port, so plaintext there needs --insecure: who can reach it is decided by how the port is
+# published (compose.yaml publishes it on the host's loopback only). For anything else add
+# --tls-cert/--tls-key (and --auth-token-file) to the command; --insecure is then moot. A TLS
+# server needs a HEALTHCHECK with footfall-cli --tls-ca (and --tls-cert/--tls-key for mutual TLS).
+ENTRYPOINT ["footfall-server", "--listen", "0.0.0.0:50051", "--insecure", "--asset-root", "/assets"]

@@ -8,7 +8,9 @@ services:
       dockerfile: docker/Dockerfile
     image: footfall:latest
     ports:
-      - "50051:50051"
+      # Plaintext (the image runs with --insecure): published on the host's loopback only. To
+      # publish it on the network, serve TLS (--tls-cert/--tls-key in `command`, README Security).
+      - "127.0.0.1:50051:50051"
     volumes:
       - ../assets:/assets:ro
     command: []
