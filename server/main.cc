@@ -38,6 +38,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-message-bytes", limits.max_message_bytes, "bytes per gRPC message")
       ->capture_default_str();
+  app.add_option("--max-streams", limits.max_streams, "StreamCorrections streams open at once")
+      ->capture_default_str();
+  app.add_option("--max-streams-per-connection", limits.max_streams_per_connection,
+                 "StreamCorrections streams open at once on one connection")
+      ->capture_default_str();
   app.add_option("--character-idle-s", limits.character_idle_s,
                  "stream: forget characters absent this long (seconds)")
       ->capture_default_str();

@@ -18,6 +18,11 @@ struct Limits {
   uint32_t max_levels = 64;                    // levels held at once
   int max_message_bytes = 64 << 20;            // gRPC receive limit per message, bytes
   double character_idle_s = 10.0;              // stream: forget characters absent this long
+  // StreamCorrections streams open at once, all clients together; more: RESOURCE_EXHAUSTED.
+  uint32_t max_streams = 10'000;
+  // ... from one connection (one gRPC peer address; on a unix socket every client has the same
+  // peer address, so there this is a second total). More: RESOURCE_EXHAUSTED.
+  uint32_t max_streams_per_connection = 1'000;
 };
 
 }  // namespace footfall::service

@@ -76,8 +76,9 @@ class FrameSlot {
 class PlacementService::StreamReactor final
     : public grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
  public:
-  explicit StreamReactor(PlacementService* service)
-      : service_(service), session_(service->defaults_, service->limits_) {
+  // `peer` was admitted (PlacementService::Admit); released in OnDone.
+  StreamReactor(PlacementService* service, std::string peer)
+      : service_(service), peer_(std::move(peer)), session_(service->defaults_, service->limits_) {
     service_->Register(this);
     StartRead(read_->Fresh());
   }
@@ -147,6 +148,7 @@ class PlacementService::StreamReactor final
 
   void OnDone() override {
     service_->Unregister(this);
+    service_->Release(peer_);
     delete this;
   }
 
@@ -212,6 +214,7 @@ class PlacementService::StreamReactor final
   }
 
   PlacementService* service_;
+  const std::string peer_;
   Session session_;
   // Swapped, never copied. read_ is reset just before each read into it.
   std::unique_ptr<FrameSlot> read_ = std::make_unique<FrameSlot>();     // the read in flight
@@ -271,18 +274,47 @@ grpc::ServerUnaryReactor* PlacementService::Correct(grpc::CallbackServerContext*
 }
 
 grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame>* PlacementService::StreamCorrections(
-    grpc::CallbackServerContext*) {
-  if (shutting_down_.load()) {
-    // A reactor that finishes at once: the stream is refused with UNAVAILABLE.
-    class Refused final : public grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
-     public:
-      Refused() { Finish(ShuttingDown()); }
-      void OnDone() override { delete this; }
-    };
-    return new Refused();
-  }
+    grpc::CallbackServerContext* context) {
+  // A reactor that finishes at once: the stream is refused with `status`.
+  class Refused final : public grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
+   public:
+    explicit Refused(const grpc::Status& status) { Finish(status); }
+    void OnDone() override { delete this; }
+  };
+  if (shutting_down_.load()) return new Refused(ShuttingDown());
+  std::string peer = context->peer();
+  if (grpc::Status admitted = Admit(peer); !admitted.ok()) return new Refused(admitted);
   stats_.streams_opened.fetch_add(1, std::memory_order_relaxed);
-  return new StreamReactor(this);
+  return new StreamReactor(this, std::move(peer));
+}
+
+grpc::Status PlacementService::Admit(const std::string& peer) {
+  std::lock_guard lock(streams_mutex_);
+  if (admitted_streams_ >= limits_.max_streams) {
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+            fmt::format("max_streams {} reached: that many streams are open on this server "
+                        "(--max-streams)",
+                        limits_.max_streams)};
+  }
+  uint32_t& from_peer = peer_streams_[peer];
+  if (from_peer >= limits_.max_streams_per_connection) {
+    if (from_peer == 0) peer_streams_.erase(peer);
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+            fmt::format("max_streams_per_connection {} reached: that many streams are open on "
+                        "this connection (--max-streams-per-connection)",
+                        limits_.max_streams_per_connection)};
+  }
+  ++from_peer;
+  ++admitted_streams_;
+  return grpc::Status::OK;
+}
+
+void PlacementService::Release(const std::string& peer) {
+  std::lock_guard lock(streams_mutex_);
+  --admitted_streams_;
+  if (auto found = peer_streams_.find(peer); found != peer_streams_.end() && --found->second == 0) {
+    peer_streams_.erase(found);
+  }
 }
 
 void PlacementService::Register(StreamReactor* reactor) {

@@ -6,6 +6,8 @@
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <string>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "footfall/v1/placement.grpc.pb.h"
@@ -49,6 +51,10 @@ class PlacementService final : public ::footfall::v1::FootPlacementService::Call
   friend class StreamReactor;
   void Register(StreamReactor* reactor);
   void Unregister(StreamReactor* reactor);
+  // Counts a new stream from `peer` against max_streams and max_streams_per_connection; OK, or
+  // RESOURCE_EXHAUSTED naming the limit and its value (nothing counted). Release undoes it.
+  grpc::Status Admit(const std::string& peer);
+  void Release(const std::string& peer);
 
   level::LevelStore* store_;
   FrameSolver solver_;
@@ -57,7 +63,9 @@ class PlacementService final : public ::footfall::v1::FootPlacementService::Call
   PlacementStats stats_;
   std::atomic<bool> shutting_down_{false};
   std::mutex streams_mutex_;
-  std::unordered_set<StreamReactor*> streams_;
+  std::unordered_set<StreamReactor*> streams_;              // guarded by streams_mutex_
+  uint32_t admitted_streams_ = 0;                           // guarded by streams_mutex_
+  std::unordered_map<std::string, uint32_t> peer_streams_;  // guarded by streams_mutex_
 };
 
 }  // namespace footfall::service

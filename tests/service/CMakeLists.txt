@@ -9,8 +9,9 @@ footfall_add_test(footfall_server_binary_tests
   LIBS footfall::proto footfall::grpc_std_proto
   LABELS service)
 add_dependencies(footfall_server_binary_tests footfall-server)
-# TLS, tokens, reflection and listen addresses; certificates from the openssl CLI at test time.
+# The door: TLS, tokens, reflection, listen addresses (certificates from the openssl CLI at test
+# time) and the stream limits.
 footfall_add_test(footfall_security_tests
-  SOURCES security_test.cc
+  SOURCES security_test.cc stream_limits_test.cc
   LIBS footfall::service
   LABELS service)
