@@ -27,6 +27,11 @@ core::Status Invalid(std::string message) {
   return core::Status(core::StatusCode::kInvalidArgument, std::move(message));
 }
 
+// `status` with the flag that named the file in front of its message.
+core::Status Flagged(std::string_view flag, const core::Status& status) {
+  return core::Status(status.code(), fmt::format("{}: {}", flag, status.message()));
+}
+
 std::string_view Trim(std::string_view s) {
   const size_t begin = s.find_first_not_of(" \t\r");
   if (begin == std::string_view::npos) return {};
@@ -145,12 +150,12 @@ core::StatusOr<std::shared_ptr<const TokenAuth::Tokens>> TokenAuth::Read() const
   auto tokens = std::make_shared<Tokens>();
   if (!full_access_file_.empty()) {
     auto read = ReadTokenFile(full_access_file_);
-    if (!read.ok()) return read.status();
+    if (!read.ok()) return Flagged("--auth-token-file", read.status());
     for (const std::string& token : *read) tokens->full_access.push_back(Sha256(token));
   }
   if (!read_only_file_.empty()) {
     auto read = ReadTokenFile(read_only_file_);
-    if (!read.ok()) return read.status();
+    if (!read.ok()) return Flagged("--read-only-token-file", read.status());
     for (const std::string& token : *read) tokens->read_only.push_back(Sha256(token));
   }
   return std::shared_ptr<const Tokens>(std::move(tokens));

@@ -274,6 +274,23 @@ TEST_F(SecurityTest, CallsWithoutTheRightTokenAreUnauthenticatedAndHealthNeedsNo
   EXPECT_TRUE(serving);
 }
 
+TEST_F(SecurityTest, ATokenFileThatDoesNotReadStopsTheServerNamingFlagAndFile) {
+  service::ServerOptions options = Options();
+  options.security.read_only_token_file = scratch_.path() / "missing-tokens";
+  auto started = service::Server::Start(options);
+  ASSERT_FALSE(started.ok());
+  EXPECT_THAT(started.status().message(), HasSubstr("--read-only-token-file"));
+  EXPECT_THAT(started.status().message(), HasSubstr("missing-tokens"));
+
+  options.security.read_only_token_file.clear();
+  options.security.auth_token_file = scratch_.Write("bad-tokens", "ok-token\nbad\x01token\n");
+  started = service::Server::Start(options);
+  ASSERT_FALSE(started.ok());
+  EXPECT_THAT(started.status().message(), HasSubstr("--auth-token-file"));
+  EXPECT_THAT(started.status().message(), HasSubstr("bad-tokens line 2"));
+  EXPECT_THAT(started.status().message(), Not(HasSubstr("ok-token")));
+}
+
 TEST_F(SecurityTest, AStreamNeedsATokenToo) {
   ASSERT_NO_FATAL_FAILURE(Start(WithTokens(Options())));
   auto stub = pb::FootPlacementService::NewStub(PlainChannel(server_->address()));
