@@ -45,6 +45,9 @@ constexpr float kMinHeelLiftSin = 0.005f;
 // leaves the reach clamp little to do, meters.
 constexpr float kReachMargin_m = 0.005f;
 
+// An animated sole point this far under the ground is in it (weight 1 at once), meters.
+constexpr float kPenetrationSlack_m = 0.005f;
+
 constexpr size_t kStackRays = 64;
 constexpr size_t kStackFeet = 8;
 
@@ -123,23 +126,38 @@ struct FootWork {
 
 glm::vec3 Horizontal(const glm::vec3& v) { return {v.x, 0.0f, v.z}; }
 
-// Hysteresis of derived contact on a stream (contact.h kMaxContactGap_s): a young stance whose
-// contact dips below 0.5 for less than kMaxContactGap_s stays planted (its contact held at 0.5).
+// Hysteresis of derived contact on a stream (contact.h kMaxContactGap_s): a planted foot (contact
+// >= 0.5) has contact 1, so it locks and is weighted at once; one whose contact dips below 0.5
+// for less than kMaxContactGap_s stays planted.
 void HoldDerivedContact(float dt_s, FootState* fs, float* contact) {
   if (*contact >= 0.5f) {
     fs->derived_age_s = fs->derived_planted ? fs->derived_age_s + dt_s : 0.0f;
     fs->derived_planted = true;
     fs->derived_gap_s = 0.0f;
+    *contact = 1.0f;
     return;
   }
   if (!fs->derived_planted) return;
   fs->derived_gap_s += dt_s;
   fs->derived_age_s += dt_s;
   if (dt_s > 0.0f && fs->derived_age_s < kYoungStance_s && fs->derived_gap_s < kMaxContactGap_s) {
-    *contact = 0.5f;
+    *contact = 1.0f;
   } else {
     fs->derived_planted = false;
   }
+}
+
+// True when an animated sole point, moved down by `drop_m` (the pelvis offset, <= 0), lies more
+// than kPenetrationSlack_m under the plane fitted under the foot this frame.
+bool AnimatedFootUnderGround(const FootWork& w, float drop_m) {
+  if (!w.has_ground_plane) return false;
+  for (const glm::vec3& p : w.sole_points) {
+    const glm::vec3 moved(p.x, p.y + drop_m, p.z);
+    if (PlaneHeightAt(w.ground_point, w.ground_normal, moved) - moved.y > kPenetrationSlack_m) {
+      return true;
+    }
+  }
+  return false;
 }
 
 ContactPoints AnimatedSolePoints(const FootInput& foot, const SolverSettings& settings) {
@@ -743,9 +761,11 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
                              : w.goal_position;
 
     float ground_factor = w.ground_factor;
-    if (foot.hip_position.has_value()) {
-      // The leg's reach is known: the target never lies beyond it (the animated ankle, moved
-      // with the pelvis, lies within it too, so any blend of the two does).
+    if (foot.hip_position.has_value() && settings.pelvis) {
+      // The leg's reach is known and the pelvis brings the hip down to the feet: the target
+      // never lies beyond the reach (the animated ankle, moved with the pelvis, lies within it
+      // too, so any blend of the two does). Without the pelvis a pinned foot would slide to
+      // stay in reach; the taper below lets the IK stop it a little short instead.
       const glm::vec3 animated = foot.ankle_position + out->pelvis_offset;
       const float s = ReachableFraction(*foot.hip_position + out->pelvis_offset, animated, position,
                                         LegReach(foot, settings));
@@ -766,7 +786,16 @@ void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
       FollowLinearGoal(residual, weight_rate, weight_target - fs->weight_goal, spring);
       smoothed_weight = std::clamp(weight_target + residual, 0.0f, 1.0f);
     }
-    const float weight = w.contact_given ? w.contact * smoothed_weight : smoothed_weight;
+    float weight = w.contact_given ? w.contact * smoothed_weight : smoothed_weight;
+    if (!w.contact_given && AnimatedFootUnderGround(w, out->pelvis_offset.y) &&
+        w.ground_factor > 0.0f) {
+      // With derived contact, a foot that the animation, moved with the pelvis, puts into the
+      // ground is lifted out at once, planted or swinging: its weight never lags (as its position
+      // never lags under the goal). A given curve is the engine's word and is kept.
+      weight = 1.0f;
+      smoothed_weight = 1.0f;
+      weight_rate = 0.0f;
+    }
 
     o.ik_position = position;
     o.ik_rotation = rotation;

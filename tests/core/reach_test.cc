@@ -28,17 +28,17 @@ core::FootInput FootWithHip(float x, float floor_y) {
   return foot;
 }
 
-TEST(ReachTest, WithoutThePelvisNoTargetLiesBeyondTheLeg) {
+// Without the pelvis the hip cannot come down: a target far beyond the leg fades out (the reach
+// taper, contact.h) instead of being clamped, which would drag a pinned foot along.
+TEST(ReachTest, WithoutThePelvisATargetFarBeyondTheLegFadesOut) {
   AnalyticGround ground;
   ground.AddFloor(0.0f);
   SolverSettings settings;
   settings.pelvis = false;
   const std::vector<core::FootInput> feet = {FootWithHip(0.0f, 0.3f)};
   const core::CharacterOutput out = Solve(ground, settings, Character(feet, {0, 0.3f, 0}));
-  const core::FootOutput& o = out.feet[0];
-  EXPECT_LE(glm::distance(o.ik_position, *feet[0].hip_position), kLeg_m + 1e-4f);
-  // It does not go up either: the leg stays stretched toward the ground.
-  EXPECT_NEAR(o.ik_position.y, feet[0].ankle_position.y, 1e-4f);
+  EXPECT_EQ(out.feet[0].position_weight, 0.0f);
+  EXPECT_EQ(out.pelvis_offset.y, 0.0f);
 }
 
 TEST(ReachTest, ThePelvisComesDownSoThatThePlantedFootReachesTheGround) {

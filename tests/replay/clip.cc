@@ -229,7 +229,6 @@ FootClip MakeSyntheticWalk(double duration_s) {
   clip.toe_height_m = 0.03f;
   clip.foot_height_m = 0.08f;
   clip.floor_y_m = 0.0f;
-  clip.leg_length_m = {0.84f, 0.84f};
   clip.canonical_from_joint = {glm::quat(1, 0, 0, 0), glm::quat(1, 0, 0, 0)};
 
   constexpr float kSpeed_mps = 1.2f;
@@ -274,6 +273,14 @@ FootClip MakeSyntheticWalk(double duration_s) {
       p.tip_m = p.toe_m + glm::vec3(0.0f, 0.0f, 0.06f);
     }
     clip.frames.push_back(frame);
+  }
+  // The legs are as long as the walk stretches them (hip to ankle), so that it never overreaches.
+  for (size_t foot = 0; foot < kFeet; ++foot) {
+    float longest = 0.0f;
+    for (const ClipFrame& frame : clip.frames) {
+      longest = std::max(longest, glm::distance(frame.feet[foot].hip_m, frame.feet[foot].ankle_m));
+    }
+    clip.leg_length_m[foot] = longest + 0.001f;
   }
   return clip;
 }

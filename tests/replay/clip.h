@@ -125,7 +125,8 @@ core::StatusOr<FootClip> MakeFootClip(const BvhClip& bvh, const std::string& nam
 
 // A deterministic synthetic walk (no data needed): `duration_s` at 120 Hz, walking +Z at about
 // 1.2 m/s after a short standing start, flat feet in stance on the floor y = 0, swing arcs 12 cm
-// high, 0.84 m legs. Stance feet do not slide (0 m by construction).
+// high, legs as long as the walk stretches them (hip to ankle). Stance feet do not slide (0 m by
+// construction).
 FootClip MakeSyntheticWalk(double duration_s = 4.0);
 
 // Sole points of one foot pose (clip or world frame: any frame, as long as it is one).

@@ -23,6 +23,7 @@
 #include "tests/replay/clip_contact.h"
 #include "tests/replay/scenarios.h"
 #include "tests/replay/server_process.h"
+#include "tests/replay/sweep.h"
 #include "tests/test_data.h"
 
 namespace footfall::replay {
@@ -142,6 +143,33 @@ TEST_F(ReplayTest, CmuWalkStaysOnTheGroundOfTheFlatAndSlopeLanes) {
   auto clip = MakeFootClip(*bvh, "cmu_131_01_walk.bvh", options);
   ASSERT_TRUE(clip.ok()) << clip.status().message();
   ExpectBounds(*clip, Lanes({{1.0f, kFlat}, {2.5f, kSlope10}}));
+}
+
+// The short sweep (sweep.h): two clips of subjects the first solver never saw (with the data;
+// else the synthetic walk) on four generated terrains, two random paths each, with the
+// from-frame-0 and teleport variants, toes+probes+lock+pelvis with both contact sources. Not
+// every target of issue 10 is met yet (docs/EVALUATION.md, "The sweep"): this holds issue 10's
+// targets where they are met (no run overreaches; with the clip's curve the median run floats
+// under 1% and jitters under 1 cm) and, where they are not yet, bounds just above today's
+// median (curve penetration 1.2%, sliding 1.03 cm; derived F1 0.958), so that a regression
+// shows.
+TEST_F(ReplayTest, TheShortSweepHoldsItsBounds) {
+  ASSERT_NE(client_, nullptr);
+  SweepOptions options = DefaultSweep(testing::DataDir(), /*short_sweep=*/true);
+  auto result = RunSweep(*client_, *device_, options, nullptr);
+  ASSERT_TRUE(result.ok()) << result.status().message();
+  ASSERT_GE(result->runs.size(), 8u);
+  const nlohmann::json summary = SweepJson(*result)["summary"];
+  SCOPED_TRACE(SweepMarkdown(*result));
+  for (const char* source : {"derived", "curve"}) {
+    EXPECT_EQ(summary[source]["overreach_frames_ratio"]["worst"].get<float>(), 0.0f) << source;
+  }
+  const nlohmann::json& curve = summary["curve"];
+  EXPECT_LT(curve["float_frames_ratio"]["median"].get<float>(), kSweepFloat);
+  EXPECT_LT(curve["jitter_m_p99"]["median"].get<float>(), kSweepJitter_m);
+  EXPECT_LT(curve["penetration_frames_ratio"]["median"].get<float>(), 0.02f);
+  EXPECT_LT(curve["sliding_m_p95"]["median"].get<float>(), 0.015f);
+  EXPECT_GE(summary["derived"]["contact_f1"]["median"].get<float>(), 0.93f);
 }
 
 }  // namespace
