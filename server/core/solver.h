@@ -134,15 +134,22 @@ struct CharacterOutput {
 //     algorithm: ik = sole + up * foot_height_m. Toes algorithm: toe = sole + up * toe_height_m,
 //     ik = toe - (ik_rotation * inverse(animated_rotation)) * (toe_animated - ankle_animated).
 //   * Weight = contact * ground factor * reach taper (contact.h), where contact is the given
-//     curve or DerivedContactWeight of the sole height above the support plane and the foot's
-//     speed: the ankle's, measured over the last frame on a stream; without history the root's
-//     vertical speed (a falling character's feet fall with it; a planted foot is still however
-//     fast the body passes over it, so horizontal root speed is not used).
+//     curve or DerivedFootContact: the animated heel, ball and front against the animation's
+//     floor (the root; the ground under the capsule while the root is airborne) and their
+//     horizontal speed (on a stream; the root's vertical speed without history), held through
+//     short dips on a stream. With derived contact a foot the animation (moved by the pelvis)
+//     puts into the ground gets weight 1 at once.
+//   * Reach: with the foot's hip_position and the pelvis on, no answer lies farther than the leg
+//     (leg_length_m of the foot, else settings' leg_length_m - foot_height_m) from the hip moved
+//     by the pelvis offset: the target is blended back toward the animation as far as needed.
+//     Otherwise the reach taper fades a target beyond the estimated hip's reach.
 // Stateful only: foot locking (foot_lock.h); critically damped smoothing of the correction
 // (smoothing_hz, frame-rate independent, rate-limited by planted_max_speed_mps while planted);
-// the pelvis offset smoothed and rate-limited. The first frame, a frame with time_s not after the
-// last one, or a changed foot count snaps (no smoothing, no history).
-// Pelvis: lowered by max over feet of weight * max(0, animated ankle Y - goal ankle Y), at most
+// the pelvis offset smoothed and rate-limited. The first frame, a frame with time_s equal to the
+// last one, or a changed foot count snaps (no smoothing, no history); a discontinuity (time_s
+// backwards or more than 1 s on, a root or ankle jump: continuity.h) resets the character.
+// Pelvis: lowered by max over feet of weight * max(0, animated ankle Y - goal ankle Y, and for a
+// foot with hip_position the drop that brings its goal within the leg's reach), at most
 // pelvis_max_offset_m; 0 when settings.pelvis is off.
 // Plant prediction (plant_prediction on, a foot unlocked with contact below kSwingContact): the
 // ground under the reference joint moved by the horizontal root velocity * t, where t is the
