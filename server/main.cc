@@ -43,6 +43,23 @@ int main(int argc, char** argv) {
   app.add_option("--max-streams-per-connection", limits.max_streams_per_connection,
                  "StreamCorrections streams open at once on one connection")
       ->capture_default_str();
+  app.add_option("--max-concurrent-uploads", limits.max_concurrent_uploads,
+                 "UploadLevel calls in progress at once")
+      ->capture_default_str();
+  app.add_option("--max-concurrent-loads", limits.max_concurrent_loads,
+                 "LoadLevel calls in progress at once")
+      ->capture_default_str();
+  app.add_option("--upload-max-open-s", limits.upload_max_open_s,
+                 "an upload still sending after this long is ended (seconds)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--upload-max-idle-s", limits.upload_max_idle_s,
+                 "an upload that sends nothing for this long is ended (seconds)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-level-bytes", limits.max_level_bytes,
+                 "memory of all levels held together (LevelInfo.memory_bytes summed, bytes)")
+      ->capture_default_str();
   app.add_option("--character-idle-s", limits.character_idle_s,
                  "stream: forget characters absent this long (seconds)")
       ->capture_default_str();

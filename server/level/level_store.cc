@@ -32,8 +32,8 @@ core::Status CheckLayers(const MeshData& mesh, const std::vector<LayerRule>& rul
 
 }  // namespace
 
-LevelStore::LevelStore(const EmbreeDevice& device, size_t max_levels)
-    : device_(device), max_levels_(max_levels) {}
+LevelStore::LevelStore(const EmbreeDevice& device, size_t max_levels, uint64_t max_total_bytes)
+    : device_(device), max_levels_(max_levels), max_total_bytes_(max_total_bytes) {}
 
 std::shared_ptr<const Level> LevelStore::Get(std::string_view level_id) const {
   std::shared_lock lock(map_mutex_);
@@ -64,6 +64,24 @@ core::StatusOr<LevelInfo> LevelStore::Commit(const std::string& level_id, const 
   if (!built.ok()) return built.status();
 
   std::shared_ptr<const Level> level = std::move(built).value();
+  // The size is known only once built. Only commits add memory and they hold commit_mutex_, so
+  // the sum cannot grow before the swap (an Unload meanwhile only lowers it).
+  const uint64_t others_bytes = [&] {
+    std::shared_lock lock(map_mutex_);
+    uint64_t sum = 0;
+    for (const auto& [id, held] : levels_) {
+      if (id != level_id) sum += held->info().memory_bytes;
+    }
+    return sum;
+  }();
+  const uint64_t new_bytes = level->info().memory_bytes;
+  if (new_bytes > max_total_bytes_ || others_bytes > max_total_bytes_ - new_bytes) {
+    // The new scene is freed here; the previous version, if any, stays served.
+    return core::ResourceExhausted(
+        source_name + ": max_level_bytes " + std::to_string(max_total_bytes_) +
+        " would be exceeded: this level needs " + std::to_string(new_bytes) +
+        " bytes and the other levels hold " + std::to_string(others_bytes) + " bytes");
+  }
   if (before_swap) {
     // Abandoned: the new scene is freed here and the version number is not used up.
     if (core::Status status = before_swap(); !status.ok()) return status;

@@ -3,6 +3,7 @@
 // holding the old pointer finish on the old version. Thread-safe.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -21,8 +22,10 @@ namespace footfall::level {
 
 class LevelStore {
  public:
-  // `device` must outlive the store.
-  explicit LevelStore(const EmbreeDevice& device, size_t max_levels = 64);
+  // `device` must outlive the store. `max_total_bytes` bounds LevelInfo.memory_bytes summed over
+  // every level held (bytes).
+  explicit LevelStore(const EmbreeDevice& device, size_t max_levels = 64,
+                      uint64_t max_total_bytes = UINT64_MAX);
 
   // nullptr when unknown. O(1), never blocks on a build.
   std::shared_ptr<const Level> Get(std::string_view level_id) const;
@@ -32,7 +35,9 @@ class LevelStore {
   // if any, stays served. Builds are serialized; Get, List and Unload never wait for one.
   // Errors: INVALID_ARGUMENT for an empty id, a rule or explicit group layer above 31, or a mesh
   // Level::Build refuses (the message names `source_name`); RESOURCE_EXHAUSTED when `level_id` is
-  // new and max_levels are already loaded; INTERNAL when Embree fails.
+  // new and max_levels are already loaded, or when the built level would bring the memory of all
+  // levels over max_total_bytes (a replace counts the new version instead of the old one; the
+  // message names max_level_bytes and its value); INTERNAL when Embree fails.
   // `before_swap`, when given, is called once the new Level is built, just before it replaces the
   // old one: a non-ok status abandons the commit (nothing changes, the version is not used up)
   // and is returned. UploadLevel uses it to drop an upload whose client went away during the
@@ -57,6 +62,7 @@ class LevelStore {
 
   const EmbreeDevice& device_;
   size_t max_levels_;
+  uint64_t max_total_bytes_;
   std::mutex commit_mutex_;  // serializes builds and version assignment; guards last_version_
   mutable std::shared_mutex map_mutex_;  // guards levels_; held only to look up or swap
   std::unordered_map<std::string, std::shared_ptr<const Level>, StringHash, std::equal_to<>>

@@ -1,8 +1,10 @@
 #include "server/service/level_service.h"
 
 #include <fmt/format.h>
+#include <grpc/grpc.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "server/level/quote_input.h"
@@ -23,22 +25,57 @@ grpc::Status CheckLevelId(const std::string& id) {
   return grpc::Status::OK;
 }
 
+// Seconds as a steady_clock duration, capped at about 30 years (no overflow for huge flags).
+std::chrono::steady_clock::duration SecondsToDuration(double seconds) {
+  const double capped = std::clamp(seconds, 0.0, 1.0e9);
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(capped));
+}
+
 }  // namespace
 
 LevelService::LevelService(level::LevelStore* store, std::filesystem::path asset_root,
                            const Limits& limits)
-    : store_(store), asset_root_(std::move(asset_root)), limits_(limits) {
+    : store_(store),
+      asset_root_(std::move(asset_root)),
+      limits_(limits),
+      upload_max_open_(SecondsToDuration(limits.upload_max_open_s)),
+      upload_max_idle_(SecondsToDuration(limits.upload_max_idle_s)) {
   load_limits_.max_file_bytes = limits.max_upload_bytes;
   load_limits_.max_triangles = limits.max_triangles;
+  watchdog_ = std::thread([this] { RunWatchdog(); });
+}
+
+LevelService::~LevelService() {
+  {
+    std::lock_guard lock(uploads_mutex_);
+    stopping_ = true;
+  }
+  watchdog_wake_.notify_all();
+  watchdog_.join();
 }
 
 grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRequest* request,
                                      pb::LevelInfo* response) {
+  {
+    std::lock_guard lock(uploads_mutex_);
+    if (loads_in_progress_ >= limits_.max_concurrent_loads) {
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+              fmt::format("max_concurrent_loads {} reached: that many LoadLevel calls are in "
+                          "progress on this server; try again when one has ended",
+                          limits_.max_concurrent_loads)};
+    }
+    ++loads_in_progress_;
+  }
   stats_.active_loads.fetch_add(1, std::memory_order_relaxed);
   struct LoadScope {
-    std::atomic<int64_t>* active;
-    ~LoadScope() { active->fetch_sub(1, std::memory_order_relaxed); }
-  } scope{&stats_.active_loads};
+    LevelService* service;
+    ~LoadScope() {
+      service->stats_.active_loads.fetch_sub(1, std::memory_order_relaxed);
+      std::lock_guard lock(service->uploads_mutex_);
+      --service->loads_in_progress_;
+    }
+  } scope{this};
   if (grpc::Status s = CheckLevelId(request->level_id()); !s.ok()) return s;
   auto rules = FromProto(request->layer_rules());
   if (!rules.ok()) return ToGrpcStatus(rules.status());
@@ -62,11 +99,70 @@ grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRe
   return grpc::Status::OK;
 }
 
-bool LevelService::OpenUpload(grpc::ServerContext* context) {
+grpc::Status LevelService::OpenUpload(grpc::ServerContext* context) {
+  {
+    std::lock_guard lock(uploads_mutex_);
+    if (shutting_down_) {
+      return ToGrpcStatus({core::StatusCode::kUnavailable, "server is shutting down"});
+    }
+    if (open_uploads_.size() >= limits_.max_concurrent_uploads) {
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+              fmt::format("max_concurrent_uploads {} reached: that many UploadLevel calls are in "
+                          "progress on this server; try again when one has ended",
+                          limits_.max_concurrent_uploads)};
+    }
+    const Clock::time_point now = Clock::now();
+    open_uploads_[context] = UploadClock{now, now};
+  }
+  watchdog_wake_.notify_all();
+  return grpc::Status::OK;
+}
+
+void LevelService::UploadProgress(grpc::ServerContext* context, bool receiving) {
   std::lock_guard lock(uploads_mutex_);
-  if (shutting_down_) return false;
-  open_uploads_.insert(context);
-  return true;
+  auto it = open_uploads_.find(context);
+  if (it == open_uploads_.end()) return;
+  it->second.last_message = Clock::now();
+  it->second.receiving = receiving;
+}
+
+std::string LevelService::UploadEndedBy(grpc::ServerContext* context) {
+  std::lock_guard lock(uploads_mutex_);
+  auto it = open_uploads_.find(context);
+  return it != open_uploads_.end() ? it->second.ended_by : std::string();
+}
+
+void LevelService::RunWatchdog() {
+  std::unique_lock lock(uploads_mutex_);
+  while (!stopping_) {
+    const Clock::time_point now = Clock::now();
+    Clock::time_point next = now + std::chrono::hours(1);
+    for (auto& [context, clock] : open_uploads_) {
+      if (!clock.receiving || !clock.ended_by.empty()) continue;
+      const Clock::time_point open_until = clock.opened + upload_max_open_;
+      const Clock::time_point idle_until = clock.last_message + upload_max_idle_;
+      if (now >= open_until) {
+        clock.ended_by = fmt::format(
+            "upload_max_open_s {} reached: the upload was still sending after {} s; nothing was "
+            "committed",
+            limits_.upload_max_open_s, limits_.upload_max_open_s);
+      } else if (now >= idle_until) {
+        clock.ended_by = fmt::format(
+            "upload_max_idle_s {} reached: the upload sent nothing for {} s; nothing was "
+            "committed",
+            limits_.upload_max_idle_s, limits_.upload_max_idle_s);
+      } else {
+        next = std::min({next, open_until, idle_until});
+        continue;
+      }
+      // Ends the call with this status on the wire (ServerContext::TryCancel could only send
+      // CANCELLED) and makes the handler's blocked Read return false. The context stays valid:
+      // its handler erases it under this lock before returning.
+      grpc_call_cancel_with_status(context->c_call(), GRPC_STATUS_RESOURCE_EXHAUSTED,
+                                   clock.ended_by.c_str(), nullptr);
+    }
+    watchdog_wake_.wait_until(lock, next);
+  }
 }
 
 void LevelService::CloseUpload(grpc::ServerContext* context) {
@@ -77,17 +173,15 @@ void LevelService::CloseUpload(grpc::ServerContext* context) {
 void LevelService::BeginShutdown() {
   std::lock_guard lock(uploads_mutex_);
   shutting_down_ = true;
-  // Each context stays valid while it is in the set: its handler removes it (under this lock)
+  // Each context stays valid while it is in the map: its handler removes it (under this lock)
   // before returning.
-  for (grpc::ServerContext* context : open_uploads_) context->TryCancel();
+  for (auto& [context, clock] : open_uploads_) context->TryCancel();
 }
 
 grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
                                        grpc::ServerReader<pb::UploadLevelChunk>* reader,
                                        pb::LevelInfo* response) {
-  if (!OpenUpload(context)) {
-    return ToGrpcStatus({core::StatusCode::kUnavailable, "server is shutting down"});
-  }
+  if (grpc::Status s = OpenUpload(context); !s.ok()) return s;
   // Declared before `mesh`, so it runs after the mesh is freed: upload_bytes_held drops to what
   // the other uploads hold only once this one's memory is gone.
   struct UploadScope {
@@ -102,8 +196,20 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
   } scope{this, context};
   stats_.active_uploads.fetch_add(1, std::memory_order_relaxed);
 
+  // The watchdog ended the call (upload_max_open_s or upload_max_idle_s): its status is already
+  // on the wire; the same one is returned.
+  const auto ended_by_watchdog = [&](std::string message) {
+    stats_.uploads_abandoned.fetch_add(1, std::memory_order_relaxed);
+    spdlog::warn("upload ended by the server: {}", message);
+    return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, std::move(message));
+  };
   pb::UploadLevelChunk chunk;
-  if (!reader->Read(&chunk) || !chunk.has_header()) {
+  const bool got_header = reader->Read(&chunk);
+  if (std::string ended = UploadEndedBy(context); !ended.empty()) {
+    return ended_by_watchdog(std::move(ended));
+  }
+  UploadProgress(context, true);
+  if (!got_header || !chunk.has_header()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "the first UploadLevel message must be a header"};
   }
   const pb::UploadLevelHeader header = chunk.header();
@@ -131,6 +237,7 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
     return grpc::Status(grpc::StatusCode::CANCELLED, "the upload was cancelled");
   };
   while (reader->Read(&chunk)) {
+    UploadProgress(context, true);
     if (!chunk.has_mesh()) {
       return {grpc::StatusCode::INVALID_ARGUMENT,
               fmt::format("chunks[{}] is not a mesh (only the first message is a header)",
@@ -163,7 +270,12 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
     ++chunk_index;
   }
   // Read is false both when the client half-closed (the upload is complete) and when the call
-  // broke (cancelled, deadline, connection lost); only the first may commit.
+  // broke (cancelled, deadline, connection lost, ended by the watchdog); only the first may
+  // commit. From here on the watchdog leaves the call alone: the client has sent everything.
+  UploadProgress(context, false);
+  if (std::string ended = UploadEndedBy(context); !ended.empty()) {
+    return ended_by_watchdog(std::move(ended));
+  }
   if (context->IsCancelled()) return abandoned("while receiving");
   if (expected > 0 && mesh.triangle_count() != expected) {
     return {grpc::StatusCode::INVALID_ARGUMENT,

@@ -4,10 +4,14 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
-#include <unordered_set>
+#include <string>
+#include <thread>
+#include <unordered_map>
 
 #include "footfall/v1/level.grpc.pb.h"
 #include "server/level/level_file.h"
@@ -31,10 +35,20 @@ struct LevelStats {
 // that is cancelled, exceeds its deadline or loses its connection commits nothing, even when the
 // loss comes while the level is being built, and frees its mesh when the handler returns.
 // Memory is reserved from what has arrived, never from the header's claim.
+//
+// Limits (limits.h): LoadLevel and UploadLevel calls beyond max_concurrent_loads /
+// max_concurrent_uploads are refused at once with RESOURCE_EXHAUSTED. An upload still receiving
+// after upload_max_open_s, or that received nothing for upload_max_idle_s, is ended by the
+// service's watchdog thread with RESOURCE_EXHAUSTED naming the limit (chosen over
+// DEADLINE_EXCEEDED, which a client reads as its own deadline) and commits nothing.
 class LevelService final : public ::footfall::v1::LevelService::Service {
  public:
   // `store` must outlive the service. `asset_root` bounds every LoadLevel path.
+  // Starts the upload watchdog thread; the destructor stops it.
   LevelService(level::LevelStore* store, std::filesystem::path asset_root, const Limits& limits);
+  ~LevelService() override;
+  LevelService(const LevelService&) = delete;
+  LevelService& operator=(const LevelService&) = delete;
 
   grpc::Status LoadLevel(grpc::ServerContext* context,
                          const ::footfall::v1::LoadLevelRequest* request,
@@ -58,18 +72,41 @@ class LevelService final : public ::footfall::v1::LevelService::Service {
   const LevelStats& stats() const { return stats_; }
 
  private:
-  // Registers an upload's context for BeginShutdown; false when shutting down.
-  bool OpenUpload(grpc::ServerContext* context);
+  using Clock = std::chrono::steady_clock;
+  // One open upload as the watchdog sees it.
+  struct UploadClock {
+    Clock::time_point opened;
+    Clock::time_point last_message;
+    bool receiving = true;  // false once the last chunk is in: the build is not cut
+    std::string ended_by;   // the watchdog's message when it ended the call, else empty
+  };
+
+  // Registers an upload's context for BeginShutdown and the watchdog: UNAVAILABLE when shutting
+  // down, RESOURCE_EXHAUSTED at max_concurrent_uploads.
+  grpc::Status OpenUpload(grpc::ServerContext* context);
   void CloseUpload(grpc::ServerContext* context);
+  // A message arrived (or, with receiving = false, the last one did).
+  void UploadProgress(grpc::ServerContext* context, bool receiving);
+  // The watchdog's message when it ended this upload, else empty.
+  std::string UploadEndedBy(grpc::ServerContext* context);
+  // Ends uploads over upload_max_open_s or upload_max_idle_s; sleeps until the next may be.
+  void RunWatchdog();
 
   level::LevelStore* store_;
   std::filesystem::path asset_root_;
   Limits limits_;
   level::LoadLimits load_limits_;
   LevelStats stats_;
-  std::mutex uploads_mutex_;  // guards open_uploads_ and shutting_down_
-  std::unordered_set<grpc::ServerContext*> open_uploads_;
+  Clock::duration upload_max_open_;
+  Clock::duration upload_max_idle_;
+  // Guards open_uploads_, loads_in_progress_, shutting_down_ and stopping_.
+  std::mutex uploads_mutex_;
+  std::condition_variable watchdog_wake_;
+  std::unordered_map<grpc::ServerContext*, UploadClock> open_uploads_;
+  uint32_t loads_in_progress_ = 0;
   bool shutting_down_ = false;
+  bool stopping_ = false;  // the destructor: the watchdog returns
+  std::thread watchdog_;   // last: starts once everything above is constructed
 };
 
 }  // namespace footfall::service

@@ -23,6 +23,20 @@ struct Limits {
   // ... from one connection (one gRPC peer address; on a unix socket every client has the same
   // peer address, so there this is a second total). More: RESOURCE_EXHAUSTED.
   uint32_t max_streams_per_connection = 1'000;
+  // UploadLevel / LoadLevel calls in progress at once; more: refused at once, RESOURCE_EXHAUSTED.
+  uint32_t max_concurrent_uploads = 16;
+  uint32_t max_concurrent_loads = 4;
+  // An UploadLevel call open longer than this (seconds, from its start), or receiving no message
+  // for upload_max_idle_s (seconds), is ended with RESOURCE_EXHAUSTED naming the limit; nothing
+  // of it is committed. Checked by a watchdog thread, so the idle limit ends a client that holds
+  // the stream open and sends nothing. The build after the last chunk is not counted as idle
+  // and is not cut by the open limit (by then the client has finished sending).
+  double upload_max_open_s = 600.0;
+  double upload_max_idle_s = 30.0;
+  // LevelInfo.memory_bytes of all levels held, summed (bytes); a load or upload that would go
+  // over it is refused with RESOURCE_EXHAUSTED and the previous version of its id stays served.
+  // A replace counts the difference between the new and the old version.
+  uint64_t max_level_bytes = 4ull << 30;
 };
 
 }  // namespace footfall::service

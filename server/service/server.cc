@@ -63,7 +63,8 @@ core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   auto credentials = MakeServerCredentials(security, options.listen, std::move(processor));
   if (!credentials.ok()) return credentials.status();
   s->device_ = std::make_unique<level::EmbreeDevice>();
-  s->store_ = std::make_unique<level::LevelStore>(*s->device_, options.limits.max_levels);
+  s->store_ = std::make_unique<level::LevelStore>(*s->device_, options.limits.max_levels,
+                                                  options.limits.max_level_bytes);
   const size_t threads =
       options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
   s->pool_ = std::make_unique<WorkerPool>(threads);

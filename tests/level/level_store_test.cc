@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -131,6 +132,40 @@ TEST(LevelStoreTest, ANewLevelBeyondTheLimitIsResourceExhaustedButReplacingStill
   EXPECT_TRUE(store.Commit("b", Plane(1.0f), {}, "b.obj").ok());
   ASSERT_TRUE(store.Unload("a"));
   EXPECT_TRUE(store.Commit("c", Plane(0.0f), {}, "c.obj").ok());
+}
+
+TEST(LevelStoreTest,
+     ALevelOverMaxTotalBytesIsRefusedNamingTheLimitAndReplacingCountsTheDifference) {
+  // The size of one plane as the store measures it.
+  uint64_t plane_bytes = 0;
+  {
+    LevelStore probe(Device());
+    auto info = probe.Commit("probe", Plane(0.0f), {}, "probe.obj");
+    ASSERT_TRUE(info.ok()) << info.status().message();
+    plane_bytes = info->memory_bytes;
+  }
+  ASSERT_GT(plane_bytes, 0u);
+  // Room for one plane and a half: a second level does not fit, a replace of the first does.
+  const uint64_t limit = plane_bytes + plane_bytes / 2;
+  LevelStore store(Device(), /*max_levels=*/64, limit);
+  ASSERT_TRUE(store.Commit("a", Plane(1.0f), {}, "a.obj").ok());
+  auto replaced = store.Commit("a", Plane(2.0f), {}, "a2.obj");
+  ASSERT_TRUE(replaced.ok()) << replaced.status().message();
+  EXPECT_EQ(replaced->version, 2u);
+
+  auto second = store.Commit("b", Plane(3.0f), {}, "b.obj");
+  ASSERT_FALSE(second.ok());
+  EXPECT_EQ(second.status().code(), core::StatusCode::kResourceExhausted);
+  EXPECT_NE(second.status().message().find("max_level_bytes " + std::to_string(limit)),
+            std::string::npos)
+      << second.status().message();
+  EXPECT_EQ(store.Get("b"), nullptr);
+  ASSERT_NE(store.Get("a"), nullptr);
+  EXPECT_EQ(store.Get("a")->info().version, 2u);
+
+  // Unloading frees the budget.
+  ASSERT_TRUE(store.Unload("a"));
+  EXPECT_TRUE(store.Commit("b", Plane(3.0f), {}, "b.obj").ok());
 }
 
 TEST(LevelStoreTest, LayerRulesAboveLayer31AreRefused) {

@@ -10,8 +10,8 @@ footfall_add_test(footfall_server_binary_tests
   LABELS service)
 add_dependencies(footfall_server_binary_tests footfall-server)
 # The door: TLS, tokens, reflection, listen addresses (certificates from the openssl CLI at test
-# time) and the stream limits.
+# time), the stream limits and the level limits.
 footfall_add_test(footfall_security_tests
-  SOURCES security_test.cc stream_limits_test.cc
+  SOURCES security_test.cc stream_limits_test.cc level_limits_test.cc
   LIBS footfall::service
   LABELS service)
