@@ -10,6 +10,9 @@ project(footfall VERSION 0.1.0 LANGUAGES C CXX)
 
 option(FOOTFALL_BUILD_TESTS "Build the test suite" ON)
 option(FOOTFALL_BUILD_TOOLS "Build benchmark, load and replay tools" ON)
+# libFuzzer targets in tests/fuzz (clang only): the whole project is then built with
+# -fsanitize=address,undefined and fuzzer coverage instrumentation, so use a build dir of its own.
+option(FOOTFALL_FUZZ "Build the libFuzzer targets (clang only; its own build dir)" OFF)
 set(FOOTFALL_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
     CACHE PATH "Real levels and motion capture used by tests (absent: those tests are skipped)")
 
@@ -34,6 +37,21 @@ find_package(fmt CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 and constant-time compare of tokens
 
+if(FOOTFALL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FOOTFALL_FUZZ needs clang (libFuzzer), but CMAKE_CXX_COMPILER is "
+                        "${CMAKE_CXX_COMPILER_ID}: configure a separate build dir with "
+                        "CC=clang CXX=clang++ (or scripts/fuzz.sh)")
+  endif()
+  # Every library gets coverage instrumentation and the sanitizers; only tests/fuzz links the
+  # libFuzzer main (-fsanitize=fuzzer).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  add_library(footfall_fuzz_tinygltf STATIC tests/fuzz/tinygltf_impl.cc)
+  target_link_libraries(footfall_fuzz_tinygltf PUBLIC nlohmann_json::nlohmann_json)
+endif()
+
 # Our own code: warnings as errors. Generated code is compiled without -Werror.
 function(footfall_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror
@@ -46,4 +64,8 @@ add_subdirectory(client)
 if(FOOTFALL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(FOOTFALL_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

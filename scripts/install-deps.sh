@@ -13,6 +13,7 @@ build_packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libbullet-dev
   librsvg2-bin
   libssl-dev openssl
+  clang libfuzzer-14-dev  # the libFuzzer targets (scripts/fuzz.sh)
 )
 runtime_packages=(
   libgrpc++1.51 libgrpc29 libprotobuf32 libembree3-3 libtinygltf2d libspdlog1.10 libfmt9

@@ -682,17 +682,10 @@ class GltfGeometry {
   MeshData mesh_;
 };
 
-core::StatusOr<tinygltf::Model> ParseModel(const fs::path& path, const std::string& name,
+// `bytes` has passed CheckGltfHead; `base_dir` (canonical) bounds the external files it names.
+core::StatusOr<tinygltf::Model> ParseModel(const std::string& bytes, bool glb_name,
+                                           const fs::path& base_dir, const std::string& name,
                                            const LoadLimits& limits) {
-  std::string bytes;
-  const bool glb_name = Lower(path.extension().string()) == ".glb";
-  const ReadCheck check = [&](std::string_view read, size_t block_begin, uint64_t file_bytes) {
-    if (block_begin > 0) return core::Status::Ok();
-    return CheckGltfHead(read, glb_name, name, file_bytes);
-  };
-  if (core::Status s = ReadFileBytes(path, name, limits.max_file_bytes, &bytes, check); !s.ok()) {
-    return s;
-  }
   if (bytes.size() > std::numeric_limits<uint32_t>::max()) {
     return core::ResourceExhausted(name + ": glTF files over 4 GiB are not supported");
   }
@@ -700,10 +693,8 @@ core::StatusOr<tinygltf::Model> ParseModel(const fs::path& path, const std::stri
   if (binary) {
     if (core::Status s = ValidateGlb(bytes, name); !s.ok()) return s;
   }
-  std::error_code ec;
   ExternalFiles files;
-  files.base_dir = fs::canonical(path, ec).parent_path();
-  if (ec) return core::NotFound(name + ": " + ec.message());
+  files.base_dir = base_dir;
   files.max_file_bytes = limits.max_file_bytes;
 
   tinygltf::TinyGLTF loader;
@@ -745,17 +736,51 @@ core::StatusOr<tinygltf::Model> ParseModel(const fs::path& path, const std::stri
   return model;
 }
 
-}  // namespace
-
-core::StatusOr<MeshData> LoadGltf(const std::filesystem::path& path,
-                                  const std::string& display_name, const LoadLimits& limits) {
-  auto model = ParseModel(path, display_name, limits);
+core::StatusOr<MeshData> BuildGeometry(const std::string& bytes, bool glb_name,
+                                       const fs::path& base_dir, const std::string& display_name,
+                                       const LoadLimits& limits) {
+  auto model = ParseModel(bytes, glb_name, base_dir, display_name, limits);
   if (!model.ok()) return model.status();
   try {
     return GltfGeometry(*model, display_name, limits).Run();
   } catch (const std::bad_alloc&) {
     return core::ResourceExhausted(display_name + ": out of memory while building geometry");
   }
+}
+
+}  // namespace
+
+core::StatusOr<MeshData> LoadGltf(const std::filesystem::path& path,
+                                  const std::string& display_name, const LoadLimits& limits) {
+  std::string bytes;
+  const bool glb_name = Lower(path.extension().string()) == ".glb";
+  const ReadCheck check = [&](std::string_view read, size_t block_begin, uint64_t file_bytes) {
+    if (block_begin > 0) return core::Status::Ok();
+    return CheckGltfHead(read, glb_name, display_name, file_bytes);
+  };
+  if (core::Status s = ReadFileBytes(path, display_name, limits.max_file_bytes, &bytes, check);
+      !s.ok()) {
+    return s;
+  }
+  std::error_code ec;
+  const fs::path base_dir = fs::canonical(path, ec).parent_path();
+  if (ec) return core::NotFound(display_name + ": " + ec.message());
+  return BuildGeometry(bytes, glb_name, base_dir, display_name, limits);
+}
+
+core::StatusOr<MeshData> LoadGltfBytes(const std::string& bytes, bool glb,
+                                       const std::filesystem::path& base_dir,
+                                       const std::string& display_name, const LoadLimits& limits) {
+  if (bytes.size() > limits.max_file_bytes) {
+    return core::ResourceExhausted(display_name + ": " + std::to_string(bytes.size()) +
+                                   " bytes is over the limit of " +
+                                   std::to_string(limits.max_file_bytes) + " bytes");
+  }
+  if (core::Status s = CheckGltfHead(bytes, glb, display_name, bytes.size()); !s.ok()) return s;
+  std::error_code ec;
+  const fs::path canonical_dir = fs::canonical(base_dir, ec);
+  if (ec) return core::NotFound(display_name + ": base folder: " + ec.message());
+  return BuildGeometry(bytes, glb, canonical_dir, display_name, limits);
 }
 
 }  // namespace footfall::level

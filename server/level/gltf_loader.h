@@ -19,4 +19,12 @@ namespace footfall::level {
 core::StatusOr<MeshData> LoadGltf(const std::filesystem::path& path,
                                   const std::string& display_name, const LoadLimits& limits);
 
+// The same from bytes in memory (as read from a file named .glb when `glb`, else .gltf): the
+// checks LoadGltf makes of the file's head and size, then the same parse. External buffers (URIs)
+// resolve inside `base_dir` only (NOT_FOUND when it does not exist), under the same rules as the
+// folder of a file. For tests and the fuzz targets.
+core::StatusOr<MeshData> LoadGltfBytes(const std::string& bytes, bool glb,
+                                       const std::filesystem::path& base_dir,
+                                       const std::string& display_name, const LoadLimits& limits);
+
 }  // namespace footfall::level

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Fuzzes every libFuzzer target for SECONDS each (default 1800), one after another, in a clang
+# build dir of its own (build-fuzz; FOOTFALL_FUZZ=ON: ASan + UBSan + libFuzzer).
+#   scripts/fuzz.sh [SECONDS]          all targets
+#   FUZZ_TARGETS="obj gltf" scripts/fuzz.sh 600
+#   FUZZ_JOBS=2 scripts/fuzz.sh 3600   that many fuzzer processes per target (libFuzzer -fork)
+# The corpus each run grows is build-fuzz/tests/fuzz/corpus/<target>/ (kept between runs); the
+# committed seeds in tests/fuzz/corpus/<target>/ are read, never written. A crash, leak or timeout
+# stops that target's run and is saved as build-fuzz/tests/fuzz/artifacts/<target>/crash-<sha1>
+# (or leak-, timeout-, oom-); the script then goes on with the next target and exits 1 at the end.
+# Reproduce one: build-fuzz/bin/footfall-fuzz-<target> build-fuzz/tests/fuzz/artifacts/<target>/crash-...
+set -euo pipefail
+
+seconds="${1:-1800}"
+root="$(cd "$(dirname "$0")/.." && pwd)"
+build="${FUZZ_BUILD_DIR:-$root/build-fuzz}"
+targets=(${FUZZ_TARGETS:-obj gltf upload pose_frame})
+jobs="${FUZZ_JOBS:-1}"
+data_dir="${FOOTFALL_DATA_DIR:-$root/../shared/data}"
+
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DFOOTFALL_FUZZ=ON \
+  -DFOOTFALL_BUILD_TESTS=OFF -DFOOTFALL_BUILD_TOOLS=OFF -DFOOTFALL_DATA_DIR="$data_dir" >/dev/null
+cmake --build "$build" --target "${targets[@]/#/footfall-fuzz-}"
+
+failed=()
+for t in "${targets[@]}"; do
+  corpora=("$build/tests/fuzz/corpus/$t" "$root/tests/fuzz/corpus/$t")
+  if [[ -d "$build/tests/fuzz/data_seeds/$t" ]]; then corpora+=("$build/tests/fuzz/data_seeds/$t"); fi
+  artifacts="$build/tests/fuzz/artifacts/$t"
+  mkdir -p "${corpora[0]}" "$artifacts"
+  fork=()
+  if ((jobs > 1)); then fork=(-fork="$jobs" -ignore_crashes=1); fi
+  echo "fuzz.sh: $t for ${seconds}s (log: $artifacts/fuzz.log)"
+  if ! "$build/bin/footfall-fuzz-$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+      -print_final_stats=1 -artifact_prefix="$artifacts/" "${fork[@]}" "${corpora[@]}" \
+      >"$artifacts/fuzz.log" 2>&1; then
+    failed+=("$t")
+    echo "fuzz.sh: $t FOUND A CRASH: $(ls -t "$artifacts" | grep -v fuzz.log | head -1)"
+  fi
+  grep -E '^(#[0-9]+.*(DONE|pulse)|stat::)' "$artifacts/fuzz.log" | tail -4 || true
+done
+if ((${#failed[@]} > 0)); then
+  echo "fuzz.sh: crashes in: ${failed[*]}"
+  exit 1
+fi
+echo "fuzz.sh: no crash in ${targets[*]}"
