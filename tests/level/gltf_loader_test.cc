@@ -413,6 +413,35 @@ TEST(GltfLoader, ChildUnderATranslatedRotatedScaledParentLandsWhereComputed) {
   ExpectNear(Vertex(out, 2), {10, 3, -4});
 }
 
+// LoadGltfBytes (what the fuzz target drives) is the same parse as LoadGltf of a file.
+TEST(GltfLoaderBytes, GlbAndGltfFromMemoryGiveWhatTheFileGives) {
+  TempDir dir;
+  GltfBuilder b = OneTriangle();
+  const MeshData from_file = LoadOk(b.WriteGlb(dir.path()));
+  auto from_glb = LoadGltfBytes(b.GlbBytes(), true, dir.path(), "mem.glb", kLimits);
+  ASSERT_TRUE(from_glb.ok()) << from_glb.status().message();
+  EXPECT_EQ(from_glb->positions, from_file.positions);
+  EXPECT_EQ(from_glb->indices, from_file.indices);
+  const fs::path gltf = b.WriteGltf(dir.path());  // external level.bin beside it
+  auto from_gltf = LoadGltfBytes(ReadFile(gltf), false, dir.path(), "mem.gltf", kLimits);
+  ASSERT_TRUE(from_gltf.ok()) << from_gltf.status().message();
+  EXPECT_EQ(from_gltf->indices, from_file.indices);
+}
+
+TEST(GltfLoaderBytes, RefusesWhatTheFileReaderRefusesFromTheHead) {
+  TempDir dir;
+  auto not_json = LoadGltfBytes("\x01\x02", false, dir.path(), "mem.gltf", kLimits);
+  ASSERT_FALSE(not_json.ok());
+  EXPECT_THAT(not_json.status().message(), StartsWith("mem.gltf: not a glTF file"));
+  LoadLimits small;
+  small.max_file_bytes = 4;
+  auto big = LoadGltfBytes(OneTriangle().GlbBytes(), true, dir.path(), "mem.glb", small);
+  EXPECT_EQ(big.status().code(), core::StatusCode::kResourceExhausted);
+  auto no_dir =
+      LoadGltfBytes(OneTriangle().GlbBytes(), true, dir.path() / "absent", "mem.glb", kLimits);
+  EXPECT_EQ(no_dir.status().code(), core::StatusCode::kNotFound);
+}
+
 TEST(GltfLoader, NodeMatrixIsReadColumnMajor) {
   TempDir dir;
   GltfBuilder b = OneTriangle();
