@@ -14,13 +14,13 @@ set -euo pipefail
 seconds="${1:-1800}"
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${FUZZ_BUILD_DIR:-$root/build-fuzz}"
-targets=(${FUZZ_TARGETS:-obj gltf upload pose_frame})
+read -r -a targets <<<"${FUZZ_TARGETS:-obj gltf upload pose_frame}"
 jobs="${FUZZ_JOBS:-1}"
 data_dir="${FOOTFALL_DATA_DIR:-$root/../shared/data}"
 
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DFOOTFALL_FUZZ=ON \
   -DFOOTFALL_BUILD_TESTS=OFF -DFOOTFALL_BUILD_TOOLS=OFF -DFOOTFALL_DATA_DIR="$data_dir" >/dev/null
-cmake --build "$build" --target "${targets[@]/#/footfall-fuzz-}"
+cmake --build "$build" -j "${FUZZ_BUILD_JOBS:-2}" --target "${targets[@]/#/footfall-fuzz-}"
 
 failed=()
 for t in "${targets[@]}"; do
@@ -31,13 +31,19 @@ for t in "${targets[@]}"; do
   fork=()
   if ((jobs > 1)); then fork=(-fork="$jobs" -ignore_crashes=1); fi
   echo "fuzz.sh: $t for ${seconds}s (log: $artifacts/fuzz.log)"
-  if ! "$build/bin/footfall-fuzz-$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-      -print_final_stats=1 -artifact_prefix="$artifacts/" "${fork[@]}" "${corpora[@]}" \
-      >"$artifacts/fuzz.log" 2>&1; then
+  stamp="$(mktemp)"
+  rc=0
+  "$build/bin/footfall-fuzz-$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+    -print_final_stats=1 -artifact_prefix="$artifacts/" "${fork[@]}" "${corpora[@]}" \
+    >"$artifacts/fuzz.log" 2>&1 || rc=$?
+  found="$(find "$artifacts" -maxdepth 1 -type f ! -name fuzz.log -newer "$stamp" -printf '  %f\n')"
+  rm -f "$stamp"
+  if ((rc != 0)) || [[ -n "$found" ]]; then
     failed+=("$t")
-    echo "fuzz.sh: $t FOUND A CRASH: $(ls -t "$artifacts" | grep -v fuzz.log | head -1)"
+    echo "fuzz.sh: $t FOUND A CRASH (exit $rc), in $artifacts/:"
+    echo "$found"
   fi
-  grep -E '^(#[0-9]+.*(DONE|pulse)|stat::)' "$artifacts/fuzz.log" | tail -4 || true
+  grep -E '^#[0-9]+.*DONE|^stat::(average_exec_per_sec|peak_rss_mb)' "$artifacts/fuzz.log" || true
 done
 if ((${#failed[@]} > 0)); then
   echo "fuzz.sh: crashes in: ${failed[*]}"
