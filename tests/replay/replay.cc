@@ -231,19 +231,15 @@ core::StatusOr<ScenarioResult> RunScenario(footfall::Client& client,
                                            const ClipContacts& contacts, const ScenarioSpec& spec,
                                            const ReplayOptions& options) {
   const auto started = Clock::now();
-  const auto say = [&](const std::string& line) {
-    if (options.progress) options.progress(line);
-  };
-  if (spec.walkers.empty()) {
-    return core::InvalidArgument(fmt::format("scenario {}: no walkers", spec.name));
-  }
   auto level = LoadReplayLevel(device, spec.level_path, spec.layer_rules);
   if (!level.ok()) return level.status();
   const std::string level_id = "replay-" + spec.name;
   const core::Status uploaded = UploadReplayLevel(client, *level, level_id);
   if (!uploaded.ok()) return core::Internal("scenario " + spec.name + ": " + uploaded.message());
-  say(fmt::format("{}: level {} ({} triangles) uploaded as '{}'", spec.name, level->name,
-                  level->mesh.triangle_count(), level_id));
+  if (options.progress) {
+    options.progress(fmt::format("{}: level {} ({} triangles) uploaded as '{}'", spec.name,
+                                 level->name, level->mesh.triangle_count(), level_id));
+  }
   auto result = RunScenarioOn(client, *level, level_id, clip, contacts, spec, options);
   if (result.ok()) result->seconds = std::chrono::duration<double>(Clock::now() - started).count();
   return result;

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <map>
+#include <optional>
 
 #include "tests/replay/bvh.h"
 #include "tests/replay/terrain_gen.h"
@@ -439,41 +441,47 @@ struct Summary {
   size_t runs = 0;
 };
 
-Summary Summarize(const SweepResult& r, std::string_view configuration, ContactSource source,
-                  std::string_view key) {
+// The median and the worst of `value` over the counted runs that have one (`worse(a, b)`: a is
+// worse than b).
+template <typename Value, typename Worse>
+Summary SummarizeRuns(const SweepResult& r, Value value, Worse worse) {
   Summary s;
   std::vector<float> values;
   for (size_t i = 0; i < r.runs.size(); ++i) {
     if (!r.runs[i].excluded.empty()) continue;
-    const Metrics* m = Find(r.runs[i], configuration, source);
-    if (m == nullptr) continue;
-    const float v = MetricValue(*m, key);
-    if (values.empty() || v > s.worst) {
-      s.worst = v;
+    const std::optional<float> v = value(r.runs[i]);
+    if (!v.has_value()) continue;
+    if (values.empty() || worse(*v, s.worst)) {
+      s.worst = *v;
       s.worst_run = i;
     }
-    values.push_back(v);
+    values.push_back(*v);
   }
   s.runs = values.size();
   s.median = Median(values);
   return s;
 }
 
+Summary Summarize(const SweepResult& r, std::string_view configuration, ContactSource source,
+                  std::string_view key) {
+  return SummarizeRuns(
+      r,
+      [&](const SweepRunResult& run) -> std::optional<float> {
+        const Metrics* m = Find(run, configuration, source);
+        if (m == nullptr) return std::nullopt;
+        return MetricValue(*m, key);
+      },
+      std::greater<float>());
+}
+
 Summary SummarizeF1(const SweepResult& r) {
-  Summary s;
-  std::vector<float> values;
-  for (size_t i = 0; i < r.runs.size(); ++i) {
-    if (!r.runs[i].excluded.empty() || r.runs[i].agreement.foot_frames == 0) continue;
-    const float v = r.runs[i].agreement.f1;
-    if (values.empty() || v < s.worst) {
-      s.worst = v;
-      s.worst_run = i;
-    }
-    values.push_back(v);
-  }
-  s.runs = values.size();
-  s.median = Median(values);
-  return s;
+  return SummarizeRuns(
+      r,
+      [](const SweepRunResult& run) -> std::optional<float> {
+        if (run.agreement.foot_frames == 0) return std::nullopt;
+        return run.agreement.f1;
+      },
+      std::less<float>());
 }
 
 // Runs where a configuration without the pelvis does worse than `none` (penetration + float),
