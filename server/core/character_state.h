@@ -44,7 +44,6 @@ struct FootState {
   glm::quat previous_rotation{1.0f, 0, 0, 0};  // animated ankle rotation of the last frame
   bool derived_planted = false;                // derived contact was >= 0.5 (or held through a gap)
   float derived_gap_s = 0.0f;  // how long it has been below 0.5 while planted, seconds
-  float derived_age_s = 0.0f;  // how long the foot has been planted, seconds
   std::array<glm::vec3, 3> previous_sole{};  // animated sole points of the last frame
                                              // (contact.h ContactPoints: heel, ball, front)
   std::array<glm::vec3, 3> before_sole{};    // and of the frame before it

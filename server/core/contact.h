@@ -24,18 +24,13 @@ inline constexpr float kReachFadeFraction = 0.2f;
 // Hermite smoothstep: 0 at or below edge0, 1 at or above edge1 (edge1 > edge0), C1 between.
 float Smoothstep(float edge0, float edge1, float x);
 
-// Contact derived from the animated foot when the request carries no curve (UE5-style plant
-// detection): 1 while the animated sole is at most contact_height_m above its ground and the
-// animated foot moves at most contact_speed_mps; 0 from contact_release_height_m or
-// contact_release_speed_mps on; smoothstep between, the two factors multiplied.
-//   `sole_height_m`: animated sole above what it may stand on, meters (negative: the animation
-//                    sinks into it, full contact). The solver takes the lower of its height
-//                    over the ground fitted under the foot and over the animation's floor (the
-//                    root's height, or the body ground under the root when that is lower).
-//   `speed_mps`:     the animated foot's speed (the solver measures the reference joint over
-//                    the last frame on a stream, less the root's vertical velocity, and uses
-//                    the root's vertical speed when there is no history); unset uses the
-//                    height alone.
+// The contact of one animated sole point when the request carries no curve (UE5-style plant
+// detection): 1 while it is at most contact_height_m above its floor and moves at most
+// contact_speed_mps; 0 from contact_release_height_m or contact_release_speed_mps on; smoothstep
+// between, the two factors multiplied. DerivedFootContact takes the most planted point's.
+//   `sole_height_m`: the point above the animation's floor, meters (negative: the animation
+//                    sinks under it, full contact).
+//   `speed_mps`:     its horizontal speed, m/s; unset uses the height alone.
 float DerivedContactWeight(float sole_height_m, std::optional<float> speed_mps,
                            const SolverSettings& settings);
 
@@ -61,11 +56,9 @@ float DerivedFootContact(const ContactPoints& points, const ContactPoints* previ
                          const ContactPoints* before, float dt_before_s, float fallback_speed_mps,
                          float floor_y_m, const SolverSettings& settings);
 
-// Derived contact of a young stance (planted for less than kYoungStance_s) holds through a dip
-// below 0.5 shorter than kMaxContactGap_s: a heel strike's rebound splits no stance, so no lock is
-// taken twice. An older stance ends at once (a lift-off is not delayed), seconds.
+// Derived contact holds through a dip below 0.5 shorter than this: a heel strike's rebound or a
+// capture's jitter splits no stance, so no lock is taken twice, seconds.
 inline constexpr float kMaxContactGap_s = 0.02f;
-inline constexpr float kYoungStance_s = 1e9f;
 
 // A root this far above the ground under its capsule is airborne: its feet are measured against
 // that ground, not against the root, meters.

@@ -131,7 +131,6 @@ glm::vec3 Horizontal(const glm::vec3& v) { return {v.x, 0.0f, v.z}; }
 // for less than kMaxContactGap_s stays planted.
 void HoldDerivedContact(float dt_s, FootState* fs, float* contact) {
   if (*contact >= 0.5f) {
-    fs->derived_age_s = fs->derived_planted ? fs->derived_age_s + dt_s : 0.0f;
     fs->derived_planted = true;
     fs->derived_gap_s = 0.0f;
     *contact = 1.0f;
@@ -139,8 +138,7 @@ void HoldDerivedContact(float dt_s, FootState* fs, float* contact) {
   }
   if (!fs->derived_planted) return;
   fs->derived_gap_s += dt_s;
-  fs->derived_age_s += dt_s;
-  if (dt_s > 0.0f && fs->derived_age_s < kYoungStance_s && fs->derived_gap_s < kMaxContactGap_s) {
+  if (dt_s > 0.0f && fs->derived_gap_s < kMaxContactGap_s) {
     *contact = 1.0f;
   } else {
     fs->derived_planted = false;

@@ -6,11 +6,11 @@
 
 namespace footfall::replay {
 
-namespace {
-
-constexpr const char* kAttribution =
-    "Data: CMU Graphics Lab Motion Capture Database, subject 131 trial 01 (free for research and "
-    "commercial use; meter-scaled copy from yuki-koyama/bvh11, MIT); nav_test.obj from "
+const char* const kAttribution =
+    "Data: CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu; free for research and "
+    "commercial use): subject 131 trial 01 (meter-scaled copy from yuki-koyama/bvh11, MIT) and "
+    "trials 02_01, 02_03, 16_30, 83_09 (Bruce Hahne's 'cgspeed' BVH conversion); the database was "
+    "created with funding from NSF EIA-0196217. nav_test.obj from "
     "recastnavigation (zlib, (c) 2009 Mikko Mononen); \"Low Poly Environment Jungle Scene\" by "
     "Lowpolyprincipal (CC-BY-4.0). See docs/EVALUATION.md.";
 
@@ -25,6 +25,8 @@ nlohmann::json IssueKeys(const std::string& name, const Metrics& m) {
           {"skating_ratio", m.skating_ratio},
           {"overreach_frames_ratio", m.overreach_frames_ratio}};
 }
+
+namespace {
 
 nlohmann::json LocationJson(const Location& l, double frame_time_s) {
   return {{"metric", l.metric},

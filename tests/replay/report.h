@@ -25,6 +25,12 @@ struct TargetCheck {
 };
 TargetCheck CheckTargets(const Metrics& m);
 
+// Where the data of a result comes from, with its licenses (one line for a report).
+extern const char* const kAttribution;
+
+// A configuration's metrics under exactly the keys of issue 6 (report.json).
+nlohmann::json IssueKeys(const std::string& name, const Metrics& m);
+
 nlohmann::json ScenarioJson(const ScenarioResult& result, const FootClip& clip);
 // One scenario's report.md body (plots referenced relative to the scenario's folder, or
 // `plot_prefix` + file when embedded in a summary).

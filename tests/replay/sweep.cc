@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "tests/replay/bvh.h"
+#include "tests/replay/report.h"
 #include "tests/replay/terrain_gen.h"
 
 namespace footfall::replay {
@@ -601,18 +602,10 @@ nlohmann::json SweepJson(const SweepResult& result) {
                               {"start_offset_p95_frames", a.start_offset_p95_frames},
                               {"end_offset_p95_frames", a.end_offset_p95_frames}};
     for (const ConfigurationResult& c : run.configurations) {
-      const Metrics& m = c.metrics;
-      r["configurations"].push_back({{"name", c.name},
-                                     {"source", ContactSourceName(c.source)},
-                                     {"contact_frames", m.contact_frames},
-                                     {"penetration_frames_ratio", m.penetration_frames_ratio},
-                                     {"max_penetration_m", m.max_penetration_m},
-                                     {"float_frames_ratio", m.float_frames_ratio},
-                                     {"sliding_m_p95", m.sliding_m_p95},
-                                     {"jitter_m_p99", m.jitter_m_p99},
-                                     {"skating_ratio", m.skating_ratio},
-                                     {"overreach_frames_ratio", m.overreach_frames_ratio},
-                                     {"root_jitter_d3_m_p99", m.root_jitter_d3_m_p99}});
+      nlohmann::json keys = IssueKeys(c.name, c.metrics);
+      keys["source"] = ContactSourceName(c.source);
+      keys["root_jitter_d3_m_p99"] = c.metrics.root_jitter_d3_m_p99;
+      r["configurations"].push_back(std::move(keys));
     }
     runs.push_back(std::move(r));
   }
@@ -677,6 +670,7 @@ std::string SweepMarkdown(const SweepResult& result) {
       consistency.worse_than_none.size(), consistency.lock_slides_more.size());
   for (const std::string& s : consistency.worse_than_none) md += "- worse than none: " + s + "\n";
   for (const std::string& s : consistency.lock_slides_more) md += "- lock slides more: " + s + "\n";
+  md += std::string("\n") + kAttribution + "\n";
   if (!result.skipped.empty()) {
     md += "\nSkipped:\n";
     for (const std::string& s : result.skipped) md += "- " + s + "\n";
