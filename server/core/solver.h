@@ -155,6 +155,8 @@ struct CharacterOutput {
 // ground under the reference joint moved by the horizontal root velocity * t, where t is the
 // foot's sole height above its ground divided by its descent speed (stream, when it descends
 // faster than 0.05 m/s) or by 0.5 m/s, at most 1 s.
+// The work is done in named stages (solver_stages.h), each with its own tests
+// (tests/core/stages_test.cc).
 void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,
                     const CharacterInput& input, CharacterState* state, CharacterOutput* out);
 

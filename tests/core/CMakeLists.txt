@@ -14,6 +14,7 @@ footfall_add_test(footfall_core_tests
     plant_prediction_test.cc
     settings_test.cc
     smoothing_test.cc
+    stages_test.cc
     weights_test.cc
   LIBS footfall::core
   LABELS core)
