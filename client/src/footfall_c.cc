@@ -110,10 +110,40 @@ footfall::SolverSettings FromC(const ff_solver_settings& s) {
   if (set & FF_SET_PELVIS_MAX_OFFSET) out.pelvis_max_offset_m = s.pelvis_max_offset_m;
   if (set & FF_SET_PLANT_PREDICTION) out.plant_prediction = s.plant_prediction != 0;
   if (set & FF_SET_LEG_LENGTH) out.leg_length_m = s.leg_length_m;
+  if (set & FF_SET_PROBE_HEEL_OFFSET) out.probe_heel_offset_m = s.probe_heel_offset_m;
+  if (set & FF_SET_PROBE_BALL_OFFSET) out.probe_ball_offset_m = s.probe_ball_offset_m;
+  if (set & FF_SET_PROBE_SIDE_OFFSET) out.probe_side_offset_m = s.probe_side_offset_m;
+  if (set & FF_SET_LOCK_BLEND_TIME) out.lock_blend_time_s = s.lock_blend_time_s;
+  if (set & FF_SET_PELVIS_MAX_SPEED) out.pelvis_max_speed_mps = s.pelvis_max_speed_mps;
+  if (set & FF_SET_STEP_MIN_HEIGHT) out.step_min_height_m = s.step_min_height_m;
+  if (set & FF_SET_STEP_MAX_HEIGHT) out.step_max_height_m = s.step_max_height_m;
+  if (set & FF_SET_CONTACT_HEIGHT) out.contact_height_m = s.contact_height_m;
+  if (set & FF_SET_CONTACT_RELEASE_HEIGHT) {
+    out.contact_release_height_m = s.contact_release_height_m;
+  }
+  if (set & FF_SET_CONTACT_SPEED) out.contact_speed_mps = s.contact_speed_mps;
+  if (set & FF_SET_CONTACT_RELEASE_SPEED) {
+    out.contact_release_speed_mps = s.contact_release_speed_mps;
+  }
+  if (set & FF_SET_CAPSULE_RADIUS) out.capsule_radius_m = s.capsule_radius_m;
+  if (set & FF_SET_STEP_LOOK_AHEAD) out.step_look_ahead_s = s.step_look_ahead_s;
+  if (set & FF_SET_PLANTED_MAX_SPEED) out.planted_max_speed_mps = s.planted_max_speed_mps;
   return out;
 }
 
-// Builds `*frame` from the C arrays. False (with a message) when the counts disagree.
+// The checks the C types need beyond the server's (which sees only the proto's enum): an
+// algorithm outside the enum would otherwise be sent as unspecified.
+bool CheckSettings(const ff_solver_settings& s, const std::string& prefix, std::string* error) {
+  if ((s.set_fields & FF_SET_ALGORITHM) && (s.algorithm < 0 || s.algorithm > 2)) {
+    *error = prefix + "algorithm is " + std::to_string(s.algorithm) +
+             " (must be 0 unspecified, 1 ankle or 2 toes)";
+    return false;
+  }
+  return true;
+}
+
+// Builds `*frame` from the C arrays. False (with a message) when the counts disagree or a
+// settings struct cannot be sent.
 bool BuildFrame(const ff_frame_header* header, const ff_character_pose* characters,
                 size_t character_count, const ff_foot_pose* feet, size_t foot_count,
                 footfall::PoseFrame* frame, std::string* error) {
@@ -123,6 +153,16 @@ bool BuildFrame(const ff_frame_header* header, const ff_character_pose* characte
     *error = "characters name " + std::to_string(total) + " feet, the foot array holds " +
              std::to_string(foot_count);
     return false;
+  }
+  if (header && header->settings && !CheckSettings(*header->settings, "settings.", error)) {
+    return false;
+  }
+  for (size_t i = 0; i < character_count; ++i) {
+    if (characters[i].settings &&
+        !CheckSettings(*characters[i].settings, "characters[" + std::to_string(i) + "].settings.",
+                       error)) {
+      return false;
+    }
   }
   footfall::PoseFrame& f = *frame;
   f.level_id = header && header->level_id ? header->level_id : "";
@@ -140,6 +180,7 @@ bool BuildFrame(const ff_frame_header* header, const ff_character_pose* characte
     c.root_rotation = FromC(in.root_rotation);
     c.root_velocity = FromC(in.root_velocity);
     c.settings.reset();
+    if (in.settings) c.settings = FromC(*in.settings);
     c.feet.resize(in.foot_count);
     for (uint32_t k = 0; k < in.foot_count; ++k, ++foot) {
       footfall::FootPose& p = c.feet[k];
@@ -149,6 +190,10 @@ bool BuildFrame(const ff_frame_header* header, const ff_character_pose* characte
       if (foot->has_toe_position) p.toe_position = FromC(foot->toe_position);
       p.contact_weight.reset();
       if (foot->has_contact_weight) p.contact_weight = foot->contact_weight;
+      p.hip_position.reset();
+      if (foot->has_hip_position) p.hip_position = FromC(foot->hip_position);
+      p.leg_length_m.reset();
+      if (foot->has_leg_length) p.leg_length_m = foot->leg_length_m;
     }
   }
   return true;
@@ -347,6 +392,36 @@ ff_status ff_client_upload_mesh(ff_client* client, const char* level_id, ff_engi
   }
 }
 
+ff_status ff_client_upload_meshes(ff_client* client, const char* level_id, ff_engine_frame frame,
+                                  const ff_mesh* meshes, size_t count, ff_level_info* info) {
+  if (!client) return FF_INVALID_ARGUMENT;
+  try {
+    if (!level_id || !ValidFrame(frame) || (count > 0 && !meshes)) {
+      return Fail(client, FF_INVALID_ARGUMENT, "level_id, frame or meshes invalid");
+    }
+    footfall::UploadLevelRequest request;
+    request.level_id = level_id;
+    request.meshes.resize(count);
+    for (size_t i = 0; i < count; ++i) {
+      const ff_mesh& in = meshes[i];
+      if ((in.position_float_count > 0 && !in.positions) || (in.index_count > 0 && !in.indices)) {
+        return Fail(client, FF_INVALID_ARGUMENT,
+                    "meshes[" + std::to_string(i) + "] has a count without its array");
+      }
+      footfall::Mesh& mesh = request.meshes[i];
+      mesh.name = in.name && in.name[0] ? in.name : "mesh" + std::to_string(i);
+      mesh.layer = in.layer;
+      mesh.positions.assign(in.positions, in.positions + in.position_float_count);
+      mesh.indices.assign(in.indices, in.indices + in.index_count);
+    }
+    auto result = client->client->UploadLevel(request, FromC(frame));
+    if (result.ok() && info) ToLevelInfo(*result, info);
+    return Report(client, result.status());
+  } catch (...) {
+    return Fail(client, FF_INTERNAL, "internal error (out of memory?)");
+  }
+}
+
 ff_status ff_client_unload_level(ff_client* client, const char* level_id) {
   if (!client) return FF_INVALID_ARGUMENT;
   try {
@@ -424,6 +499,10 @@ ff_status ff_session_open(ff_client* client, const ff_session_options* options, 
     ff_session_options_init(&o);
     if (options) o = *options;
     if (!ValidFrame(o.frame)) return Fail(client, FF_INVALID_ARGUMENT, "unknown frame");
+    std::string error;
+    if (o.settings && !CheckSettings(*o.settings, "options.settings.", &error)) {
+      return Fail(client, FF_INVALID_ARGUMENT, std::move(error));
+    }
     footfall::SessionOptions so;
     so.level_id = o.level_id ? o.level_id : "";
     so.frame = FromC(o.frame);

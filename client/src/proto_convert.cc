@@ -304,7 +304,8 @@ Status DecodePacked(const pb::PackedCorrections& p, const Frame& f,
   X(contact_release_speed_mps) \
   X(capsule_radius_m) \
   X(step_look_ahead_s) \
-  X(leg_length_m)
+  X(leg_length_m) \
+  X(planted_max_speed_mps)
 // clang-format on
 
 void ToProto(const SolverSettings& s, pb::SolverSettings* out) {

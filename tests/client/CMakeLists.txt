@@ -17,11 +17,19 @@ set_target_properties(footfall_c_abi_smoke PROPERTIES
   C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF LINKER_LANGUAGE C)
 target_link_libraries(footfall_c_abi_smoke PRIVATE footfall::client m)
 
+# Every solver setting of the C ABI reaching the server, as the field it names.
+add_executable(footfall_c_abi_settings c_abi_settings.c)
+footfall_warnings(footfall_c_abi_settings)
+set_target_properties(footfall_c_abi_settings PROPERTIES
+  C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF LINKER_LANGUAGE C)
+target_link_libraries(footfall_c_abi_settings PRIVATE footfall::client m)
+
 footfall_add_test(footfall_client_tests
   SOURCES client_test.cc c_abi_test.cc
   LIBS footfall::client
   LABELS client)
-add_dependencies(footfall_client_tests footfall-server footfall_c_abi_smoke)
+add_dependencies(footfall_client_tests footfall-server footfall_c_abi_smoke
+                 footfall_c_abi_settings)
 
 # The client library and the C ABI over mutual TLS with bearer tokens (openssl-made certificates).
 footfall_add_test(footfall_client_security_tests

@@ -273,6 +273,7 @@ TEST(ProtoConvert, SettingsSurviveTheRoundTripFieldByField) {
   s.foot_lock = false;
   s.ik_layer_mask = 3;
   s.leg_length_m = 0.9f;
+  s.planted_max_speed_mps = 2.5f;
   pb::SolverSettings proto;
   ToProto(s, &proto);
   EXPECT_TRUE(proto.has_foot_lock());
@@ -285,6 +286,7 @@ TEST(ProtoConvert, SettingsSurviveTheRoundTripFieldByField) {
   EXPECT_EQ(back.foot_lock, false);
   EXPECT_EQ(back.ik_layer_mask, 3u);
   EXPECT_EQ(back.leg_length_m, 0.9f);
+  EXPECT_EQ(back.planted_max_speed_mps, 2.5f);
   EXPECT_FALSE(back.toe_height_m.has_value());
 }
 

@@ -46,8 +46,13 @@
 extern "C" {
 #endif
 
-/* Bumped when a struct layout or a signature changes. */
-#define FF_ABI_VERSION 1
+/* Bumped when a struct layout or a signature changes. A binding compares ff_abi_version() with
+ * the version it was written for and refuses to run on any other.
+ *   1: the first C ABI.
+ *   2: ff_solver_settings carries every solver setting (FF_SET_PROBE_HEEL_OFFSET ...
+ *      FF_SET_PLANTED_MAX_SPEED appended), ff_foot_pose the animated hip and leg length,
+ *      ff_character_pose a per-character settings override; ff_client_upload_meshes. */
+#define FF_ABI_VERSION 2
 FOOTFALL_API int ff_abi_version(void);
 
 /* The gRPC status codes, by value. */
@@ -167,6 +172,22 @@ FOOTFALL_API ff_status ff_client_upload_mesh(ff_client* client, const char* leve
                                              size_t position_float_count, const uint32_t* indices,
                                              size_t index_count, uint32_t layer,
                                              ff_level_info* info);
+/* One named piece of a level for ff_client_upload_meshes (ABI 2). */
+typedef struct ff_mesh {
+  const char* name;       /* NULL or "": "mesh<index>" */
+  const float* positions; /* 3 floats per vertex, in the call's frame */
+  size_t position_float_count;
+  const uint32_t* indices; /* 3 per triangle, into this mesh's vertices */
+  size_t index_count;
+  uint32_t layer; /* 0..31 */
+} ff_mesh;
+
+/* Uploads `count` meshes as one level `level_id` (replacing any level of that id), each with
+ * its own layer (ABI 2): an engine's colliders on their layers, e.g. the fake stairs' steps and
+ * ramp. The server's message names the mesh and index of anything malformed. */
+FOOTFALL_API ff_status ff_client_upload_meshes(ff_client* client, const char* level_id,
+                                               ff_engine_frame frame, const ff_mesh* meshes,
+                                               size_t count, ff_level_info* info);
 FOOTFALL_API ff_status ff_client_unload_level(ff_client* client, const char* level_id);
 /* Writes up to `capacity` levels to `levels` and the number loaded to *count (may exceed
  * capacity: call again with more room). */
@@ -216,27 +237,60 @@ enum {
   FF_SET_PELVIS = 1u << 12,
   FF_SET_PELVIS_MAX_OFFSET = 1u << 13,
   FF_SET_PLANT_PREDICTION = 1u << 14,
-  FF_SET_LEG_LENGTH = 1u << 15
+  FF_SET_LEG_LENGTH = 1u << 15,
+  /* ABI 2 */
+  FF_SET_PROBE_HEEL_OFFSET = 1u << 16,
+  FF_SET_PROBE_BALL_OFFSET = 1u << 17,
+  FF_SET_PROBE_SIDE_OFFSET = 1u << 18,
+  FF_SET_LOCK_BLEND_TIME = 1u << 19,
+  FF_SET_PELVIS_MAX_SPEED = 1u << 20,
+  FF_SET_STEP_MIN_HEIGHT = 1u << 21,
+  FF_SET_STEP_MAX_HEIGHT = 1u << 22,
+  FF_SET_CONTACT_HEIGHT = 1u << 23,
+  FF_SET_CONTACT_RELEASE_HEIGHT = 1u << 24,
+  FF_SET_CONTACT_SPEED = 1u << 25,
+  FF_SET_CONTACT_RELEASE_SPEED = 1u << 26,
+  FF_SET_CAPSULE_RADIUS = 1u << 27,
+  FF_SET_STEP_LOOK_AHEAD = 1u << 28,
+  FF_SET_PLANTED_MAX_SPEED = 1u << 29,
+  FF_SET_ALL = (1u << 30) - 1u /* every setting above */
 };
 
+/* Every field of footfall.v1.SolverSettings (the ranges below are the server's; a value out of
+ * range is refused with FF_INVALID_ARGUMENT and a message naming the field). */
 typedef struct ff_solver_settings {
   uint32_t set_fields; /* FF_SET_* bits */
   int32_t algorithm;
-  float foot_height_m;
-  float toe_height_m;
-  float ray_start_above_m;
-  float ray_length_below_m;
-  uint32_t ik_layer_mask;
-  int foot_lock;
-  uint32_t body_layer_mask;
-  uint32_t probe_count;
-  float max_foot_angle_deg;
-  float smoothing_hz;
-  float lock_release_distance_m;
+  float foot_height_m;           /* [0, 0.5] ankle joint above the sole */
+  float toe_height_m;            /* [0, 0.5] toe-base joint above the sole */
+  float ray_start_above_m;       /* (0, 5] */
+  float ray_length_below_m;      /* (0, 5] */
+  uint32_t ik_layer_mask;        /* bit i = layer i: layers the foot rays see */
+  int foot_lock;                 /* pin planted feet (stream only) */
+  uint32_t body_layer_mask;      /* layers the root / body probe sees */
+  uint32_t probe_count;          /* rays per foot: 1, 3 or 5 */
+  float max_foot_angle_deg;      /* [0, 89] */
+  float smoothing_hz;            /* [0, 1000], 0 = off */
+  float lock_release_distance_m; /* (0, 2] */
   int pelvis;
-  float pelvis_max_offset_m;
+  float pelvis_max_offset_m; /* [0, 1] */
   int plant_prediction;
-  float leg_length_m;
+  float leg_length_m; /* (0, 3] hip to sole, fully stretched */
+  /* ABI 2 */
+  float probe_heel_offset_m;       /* [0, 0.5] heel ray behind the ankle */
+  float probe_ball_offset_m;       /* [0, 0.5] ball ray ahead of the ankle */
+  float probe_side_offset_m;       /* [0, 0.5] side rays to each side */
+  float lock_blend_time_s;         /* [0, 2] released pin back to the live target */
+  float pelvis_max_speed_mps;      /* (0, 20] */
+  float step_min_height_m;         /* [0, 2] the yo-yo guard */
+  float step_max_height_m;         /* (step_min_height_m, 2] */
+  float contact_height_m;          /* [0, 1] derived contact: full up to this sole height */
+  float contact_release_height_m;  /* (contact_height_m, 2] none from this one on */
+  float contact_speed_mps;         /* [0, 20] full up to this sole speed */
+  float contact_release_speed_mps; /* (contact_speed_mps, 50] none from this one on */
+  float capsule_radius_m;          /* (0, 2] root probe footprint */
+  float step_look_ahead_s;         /* [0, 2] seconds of travel */
+  float planted_max_speed_mps;     /* (0, 20] planted target's glide on stairs */
 } ff_solver_settings;
 
 typedef struct ff_session_options {
@@ -269,6 +323,13 @@ typedef struct ff_foot_pose {
   int has_toe_position;
   float contact_weight; /* 0..1, read only when has_contact_weight */
   int has_contact_weight;
+  /* ABI 2 */
+  ff_vec3
+      hip_position; /* animated hip joint (exact pelvis and reach); read when has_hip_position */
+  int has_hip_position;
+  float leg_length_m; /* thigh + shin, METERS in every frame (like the settings); read when
+                         has_leg_length; else the settings' leg_length_m */
+  int has_leg_length;
 } ff_foot_pose;
 
 /* A character; its feet are the next foot_count entries of the frame's foot array. */
@@ -278,6 +339,9 @@ typedef struct ff_character_pose {
   ff_quat root_rotation;
   ff_vec3 root_velocity; /* length unit per second */
   uint32_t foot_count;
+  /* ABI 2: this character's override on top of the stream's settings, for this frame; NULL =
+   * none. A frame with any override is sent in the nested form. */
+  const ff_solver_settings* settings;
 } ff_character_pose;
 
 typedef struct ff_frame_header {

@@ -85,6 +85,7 @@ struct SolverSettings {
   std::optional<float> capsule_radius_m;
   std::optional<float> step_look_ahead_s;  // seconds of travel
   std::optional<float> leg_length_m;
+  std::optional<float> planted_max_speed_mps;  // meters per second (0, 20]
 };
 
 // One animated foot: the IK goal as the animation has it (Unity's GetIKPosition/Rotation).
