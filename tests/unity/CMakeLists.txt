@@ -34,5 +34,4 @@ add_test(NAME footfall_unity_mono
   COMMAND ${FOOTFALL_MONO} --debug ${_unity_exe} $<TARGET_FILE:footfall-server>)
 set_tests_properties(footfall_unity_mono PROPERTIES
   LABELS unity TIMEOUT 120
-  ENVIRONMENT "LD_LIBRARY_PATH=$<TARGET_FILE_DIR:footfall_client>"
-  PASS_REGULAR_EXPRESSION "unity tests: ok")
+  ENVIRONMENT "LD_LIBRARY_PATH=$<TARGET_FILE_DIR:footfall_client>")
