@@ -60,6 +60,9 @@ footfall_warnings(footfall-demo)
 target_link_libraries(footfall-demo PRIVATE footfall::client CLI11::CLI11 fmt::fmt)
 set_target_properties(footfall-demo PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
+# Engine integration examples (the Unreal AnimInstance steps), tested in tests/client.
+add_subdirectory(examples)
+
 # Install: the library, its headers and an exported package (find_package(footfall CONFIG)),
 # all in component "client" so that `cmake --install build --component client` installs just
 # what an engine needs.

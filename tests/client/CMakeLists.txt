@@ -46,3 +46,10 @@ add_test(NAME footfall_client_find_package
           -DGENERATOR=${CMAKE_GENERATOR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/find_package_smoke.cmake)
 set_tests_properties(footfall_client_find_package PROPERTIES LABELS client TIMEOUT 120)
+
+# client/examples/unreal_anim_instance: an Unreal AnimInstance's steps (cm, Z up) on a real server.
+footfall_add_test(footfall_unreal_example_tests
+  SOURCES unreal_example_test.cc
+  LIBS footfall_unreal_example
+  LABELS client)
+add_dependencies(footfall_unreal_example_tests footfall-server)
