@@ -14,6 +14,7 @@ build_packages=(
   librsvg2-bin
   libssl-dev openssl
   clang libfuzzer-14-dev  # the libFuzzer targets (scripts/fuzz.sh)
+  mono-mcs mono-runtime  # the Unity package's C# tests (ctest -L unity)
 )
 runtime_packages=(
   libgrpc++1.51 libgrpc29 libprotobuf32 libembree3-3 libtinygltf2d libspdlog1.10 libfmt9
