@@ -178,6 +178,18 @@ static class FootfallTests
             threw = e.Status != Status.Ok && e.Message.Contains("missing.obj") && e.Message.StartsWith(e.StatusName + ": ");
         }
         Expect(threw, "a failed load throws with the status name and the file");
+
+        // A malformed mesh: the server's message names the mesh and the index.
+        var bad = new LevelMesh { Name = "broken", Layer = 0, Positions = new float[] { 0, 0, 0, 1, 0, 0, 0, 0, 1 },
+                                  PositionFloatCount = 9, Indices = new uint[] { 0, 1, 7 }, IndexCount = 3 };
+        threw = false;
+        try { client.UploadMeshes("bad", EngineFrame.Unity, new[] { bad }, 1); }
+        catch (FootfallException e)
+        {
+            threw = e.Status == Status.InvalidArgument && e.Message.Contains("meshes[0].indices[2] is 7");
+            Console.WriteLine("malformed mesh: " + e.Message);
+        }
+        Expect(threw, "a malformed mesh is refused, naming the index");
         Expect(client.ListLevels().Length == 1, "one level listed");
     }
 
@@ -444,6 +456,36 @@ static class FootfallTests
         }
     }
 
+    // ---- No server at all: nothing blocks, nothing throws, no targets -----------------------
+
+    static void TestNoServer()
+    {
+        var settings = new SolverSettings();
+        FootfallCharacters a = FootfallCharacters.Acquire("127.0.0.1:1", "none", EngineFrame.Unity, settings);
+        FootfallCharacters b = FootfallCharacters.Acquire("127.0.0.1:1", "none", EngineFrame.Unity, settings);
+        FootfallCharacters other = FootfallCharacters.Acquire("127.0.0.1:1", "other", EngineFrame.Unity, settings);
+        Expect(ReferenceEquals(a, b) && !ReferenceEquals(a, other), "shared per address and level");
+        FootTarget t;
+        Vec3 pelvis;
+        for (long frame = 1; frame <= 20; ++frame)
+        {
+            a.BeginFrame(frame);
+            AddStanding(a.Session, 1, 0, 0, 0);
+            Expect(!a.TryGetFoot(1, 0, 1, out t) && t.positionWeight == 0, "no target without a server");
+            Expect(!a.TryGetPelvis(1, 1, out pelvis), "no pelvis offset without a server");
+            a.EndFrame(frame, frame / 60.0);
+        }
+        Expect(a.Session.Info.available == 0 && a.LastError == null, "no answer, no error: the animation as it is");
+        FootfallCharacters.Release(b);
+        a.BeginFrame(21); // still open after one release
+        FootfallCharacters.Release(a);
+        bool closed = false;
+        try { a.Session.Latest(); }
+        catch (ObjectDisposedException) { closed = true; }
+        Expect(closed, "the last release closes the stream");
+        FootfallCharacters.Release(other);
+    }
+
     static int Main(string[] args)
     {
         if (args.Length != 1)
@@ -461,6 +503,7 @@ static class FootfallTests
         try { FootfallClient.Connect("127.0.0.1:1", quick).Dispose(); }
         catch (FootfallException e) { unavailable = e.Status == Status.Unavailable && e.StatusName == "UNAVAILABLE"; }
         Expect(unavailable, "no server: Unavailable");
+        Run("no server", TestNoServer);
 
         using (var server = new Server(args[0]))
         using (FootfallClient client = FootfallClient.Connect(server.Address))

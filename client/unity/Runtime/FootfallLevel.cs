@@ -127,6 +127,7 @@ namespace Footfall.Unity
                 ClientOptions options = ClientOptions.Defaults();
                 options.require_connection = 0; // a missing server is an error of the upload, not of connecting
                 options.connect_timeout_ms = 0;
+                options.call_timeout_ms = 500; // the periodic ListLevels check on the main thread
                 client_ = FootfallClient.Connect(serverAddress, options);
             }
             Info = Collect().Upload(client_, levelId, EngineFrame.Unity);
