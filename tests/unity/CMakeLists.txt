@@ -30,8 +30,16 @@ add_custom_command(
 add_custom_target(footfall_unity_tests ALL DEPENDS ${_unity_exe})
 add_dependencies(footfall_unity_tests footfall_client footfall-server)
 
+# The layout of footfall.h's structs, compared by the test with Native.cs field for field.
+add_executable(footfall_c_abi_layout c_abi_layout.c)
+footfall_warnings(footfall_c_abi_layout)
+set_target_properties(footfall_c_abi_layout PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
+target_include_directories(footfall_c_abi_layout PRIVATE ${PROJECT_SOURCE_DIR}/client/include)
+add_dependencies(footfall_unity_tests footfall_c_abi_layout)
+
 add_test(NAME footfall_unity_mono
-  COMMAND ${FOOTFALL_MONO} --debug ${_unity_exe} $<TARGET_FILE:footfall-server>)
+  COMMAND ${FOOTFALL_MONO} --debug ${_unity_exe} $<TARGET_FILE:footfall-server>
+          $<TARGET_FILE:footfall_c_abi_layout>)
 set_tests_properties(footfall_unity_mono PROPERTIES
   LABELS unity TIMEOUT 120
   ENVIRONMENT "LD_LIBRARY_PATH=$<TARGET_FILE_DIR:footfall_client>")

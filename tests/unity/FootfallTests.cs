@@ -1,12 +1,13 @@
 // The Unity package's engine-independent code (Native, FootfallClient, FootfallSession,
 // FootfallCharacters, LevelBuilder) under mono against a real footfall-server, as a console
 // program run by ctest (label unity):
-//   mono footfall_unity_tests.exe PATH/TO/footfall-server
+//   mono footfall_unity_tests.exe PATH/TO/footfall-server PATH/TO/footfall_c_abi_layout
 // with LD_LIBRARY_PATH holding libfootfall_client.so. Prints "unity tests: ok" and exits 0.
 using System;
 using System.Diagnostics;
 using System.IO;
 using System.Reflection;
+using System.Runtime.InteropServices;
 using System.Text;
 using System.Threading;
 using Footfall;
@@ -486,13 +487,58 @@ static class FootfallTests
         FootfallCharacters.Release(other);
     }
 
+    // ---- Native.cs matches footfall.h field for field ---------------------------------------
+
+    static void TestLayout(string layoutProgram)
+    {
+        var info = new ProcessStartInfo(layoutProgram) { UseShellExecute = false, RedirectStandardOutput = true };
+        Process p = Process.Start(info);
+        string output = p.StandardOutput.ReadToEnd();
+        p.WaitForExit();
+        Expect(p.ExitCode == 0 && output.Length > 0, "the layout program ran");
+        var listed = new System.Collections.Generic.Dictionary<string, System.Collections.Generic.HashSet<string>>();
+        int checks = 0;
+        foreach (string line in output.Split('\n'))
+        {
+            string[] w = line.Split(' ');
+            if (w.Length != 3) continue;
+            Type t = typeof(Native).Assembly.GetType("Footfall." + w[0]);
+            if (t == null) { Expect(false, "no C# struct " + w[0]); continue; }
+            long expected = long.Parse(w[2]);
+            if (!listed.ContainsKey(w[0])) listed[w[0]] = new System.Collections.Generic.HashSet<string>();
+            if (w[1] == "-")
+            {
+                Expect(Marshal.SizeOf(t) == expected, w[0] + " is " + Marshal.SizeOf(t) + " bytes, the C struct " + expected);
+            }
+            else
+            {
+                listed[w[0]].Add(w[1]);
+                long actual = -1;
+                try { actual = (long)Marshal.OffsetOf(t, w[1]); } catch (ArgumentException) { }
+                Expect(actual == expected, w[0] + "." + w[1] + " at " + actual + ", in C at " + expected);
+            }
+            ++checks;
+        }
+        // And the C# structs have no field that C does not (Vec3 / Quat list a few only).
+        foreach (var pair in listed)
+        {
+            if (pair.Key == "Vec3" || pair.Key == "Quat") continue;
+            foreach (FieldInfo f in typeof(Native).Assembly.GetType("Footfall." + pair.Key)
+                         .GetFields(BindingFlags.Public | BindingFlags.NonPublic | BindingFlags.Instance))
+                Expect(pair.Value.Contains(f.Name), pair.Key + "." + f.Name + " is not in footfall.h");
+        }
+        Console.WriteLine("layout: " + checks + " sizes and offsets match footfall.h");
+        Expect(checks > 150, "the layout program listed the structs: " + checks);
+    }
+
     static int Main(string[] args)
     {
-        if (args.Length != 1)
+        if (args.Length != 2)
         {
-            Console.Error.WriteLine("usage: footfall_unity_tests.exe PATH/TO/footfall-server");
+            Console.Error.WriteLine("usage: footfall_unity_tests.exe PATH/TO/footfall-server PATH/TO/footfall_c_abi_layout");
             return 2;
         }
+        Run("layout", () => TestLayout(args[1]));
         Native.CheckAbi();
         Expect(Native.ff_abi_version() == Native.AbiVersion, "ABI version");
         Expect(FootfallException.NameOf(Status.NotFound) == "NOT_FOUND", "status names");
