@@ -133,9 +133,13 @@ footfall::SolverSettings FromC(const ff_solver_settings& s) {
 
 // The checks the C types need beyond the server's (which sees only the proto's enum): an
 // algorithm outside the enum would otherwise be sent as unspecified.
-bool CheckSettings(const ff_solver_settings& s, const std::string& prefix, std::string* error) {
+// `prefix` names the struct in the message ("settings.", or "characters[i].settings." when
+// `character` >= 0); it is only built on failure (submit runs every frame).
+bool CheckSettings(const ff_solver_settings& s, const char* prefix, long character,
+                   std::string* error) {
   if ((s.set_fields & FF_SET_ALGORITHM) && (s.algorithm < 0 || s.algorithm > 2)) {
-    *error = prefix + "algorithm is " + std::to_string(s.algorithm) +
+    *error = (character >= 0 ? "characters[" + std::to_string(character) + "]." : std::string()) +
+             prefix + "algorithm is " + std::to_string(s.algorithm) +
              " (must be 0 unspecified, 1 ankle or 2 toes)";
     return false;
   }
@@ -154,13 +158,12 @@ bool BuildFrame(const ff_frame_header* header, const ff_character_pose* characte
              std::to_string(foot_count);
     return false;
   }
-  if (header && header->settings && !CheckSettings(*header->settings, "settings.", error)) {
+  if (header && header->settings && !CheckSettings(*header->settings, "settings.", -1, error)) {
     return false;
   }
   for (size_t i = 0; i < character_count; ++i) {
     if (characters[i].settings &&
-        !CheckSettings(*characters[i].settings, "characters[" + std::to_string(i) + "].settings.",
-                       error)) {
+        !CheckSettings(*characters[i].settings, "settings.", static_cast<long>(i), error)) {
       return false;
     }
   }
@@ -500,7 +503,7 @@ ff_status ff_session_open(ff_client* client, const ff_session_options* options, 
     if (options) o = *options;
     if (!ValidFrame(o.frame)) return Fail(client, FF_INVALID_ARGUMENT, "unknown frame");
     std::string error;
-    if (o.settings && !CheckSettings(*o.settings, "options.settings.", &error)) {
+    if (o.settings && !CheckSettings(*o.settings, "options.settings.", -1, &error)) {
       return Fail(client, FF_INVALID_ARGUMENT, std::move(error));
     }
     footfall::SessionOptions so;

@@ -242,6 +242,11 @@ int main(int argc, char** argv) {
   CHECK(ff_session_character_error(session, 1, error, sizeof error) > 0 &&
             strstr(error, "settings.foot_height_m is 7"),
         "override error names the field");
+  settings.set_fields = FF_SET_ALGORITHM;
+  settings.algorithm = 5;
+  CHECK(Correct(NULL) == FF_INVALID_ARGUMENT &&
+            strstr(ff_session_error_message(session), "characters[1].settings.algorithm is 5"),
+        "an override's unknown algorithm is refused before it is sent");
 
   /* Accepted: every field at once, at its default but smoothing and lock still off (the
    * override gone). */

@@ -59,6 +59,7 @@ namespace Footfall.Unity
         ulong id_;
         int leftCurve_ = -1, rightCurve_ = -1; // parameter hashes, -1 when absent
         Vector3 lastRoot_;
+        int lastPoseFrame_ = -1;
         bool toeOffsetsKnown_;
         Vector3 leftToeInGoal_, rightToeInGoal_; // toe base in the goal's frame (rig constant)
         float leftLeg_, rightLeg_;               // hip-knee-ankle length, meters (0: unknown)
@@ -144,13 +145,18 @@ namespace Footfall.Unity
             Quaternion rightRotation = animator_.GetIKRotation(AvatarIKGoal.RightFoot);
             if (useToes && !toeOffsetsKnown_) MeasureToes(leftRotation, rightRotation);
 
-            float dt = Time.deltaTime;
-            Vector3 root = transform.position;
-            Vector3 velocity = dt > 0f ? (root - lastRoot_) / dt : Vector3.zero;
-            lastRoot_ = root;
-            session.AddCharacter(id_, V(root), Q(transform.rotation), V(velocity));
-            AddFoot(session, leftAnkle, leftRotation, leftToeInGoal_, leftCurve_, leftLeg_);
-            AddFoot(session, rightAnkle, rightRotation, rightToeInGoal_, rightCurve_, rightLeg_);
+            // Once a frame, even with IK Pass on several layers (each calls OnAnimatorIK).
+            if (lastPoseFrame_ != Time.frameCount)
+            {
+                lastPoseFrame_ = Time.frameCount;
+                float dt = Time.deltaTime;
+                Vector3 root = transform.position;
+                Vector3 velocity = dt > 0f ? (root - lastRoot_) / dt : Vector3.zero;
+                lastRoot_ = root;
+                session.AddCharacter(id_, V(root), Q(transform.rotation), V(velocity));
+                AddFoot(session, leftAnkle, leftRotation, leftToeInGoal_, leftCurve_, leftLeg_);
+                AddFoot(session, rightAnkle, rightRotation, rightToeInGoal_, rightCurve_, rightLeg_);
+            }
 
             // The newest answer (to an earlier frame's pose); no answer: weight 0, the animation.
             Apply(AvatarIKGoal.LeftFoot, 0);
