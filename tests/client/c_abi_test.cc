@@ -3,29 +3,30 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include "tests/client/server_process.h"
 
 namespace footfall::testing {
 namespace {
 
-TEST(CAbi, ACProgramConnectsUploadsCorrectsAndStreamsThroughTheCAbi) {
+// Runs bin/`program` SERVER_ADDRESS against a fresh server: it must exit 0, printing `ok_line`.
+void RunCProgram(const std::string& program, const std::string& ok_line) {
   ServerProcess server;
   ASSERT_FALSE(server.address().empty()) << server.log();
-  ChildProcess program(BinDir() / "footfall_c_abi_smoke", {server.address()},
-                       server.scratch().path() / "c_abi_smoke.log");
-  ASSERT_TRUE(program.WaitFor(std::chrono::seconds(30))) << program.Output();
-  EXPECT_EQ(program.Wait(), 0) << program.Output();
-  EXPECT_THAT(program.Output(), ::testing::HasSubstr("c_abi_smoke: ok"));
+  ChildProcess child(BinDir() / program, {server.address()},
+                     server.scratch().path() / (program + ".log"));
+  ASSERT_TRUE(child.WaitFor(std::chrono::seconds(30))) << child.Output();
+  EXPECT_EQ(child.Wait(), 0) << child.Output();
+  EXPECT_THAT(child.Output(), ::testing::HasSubstr(ok_line));
+}
+
+TEST(CAbi, ACProgramConnectsUploadsCorrectsAndStreamsThroughTheCAbi) {
+  RunCProgram("footfall_c_abi_smoke", "c_abi_smoke: ok");
 }
 
 TEST(CAbi, EverySolverSettingSetFromCReachesTheServerAsTheFieldItNames) {
-  ServerProcess server;
-  ASSERT_FALSE(server.address().empty()) << server.log();
-  ChildProcess program(BinDir() / "footfall_c_abi_settings", {server.address()},
-                       server.scratch().path() / "c_abi_settings.log");
-  ASSERT_TRUE(program.WaitFor(std::chrono::seconds(30))) << program.Output();
-  EXPECT_EQ(program.Wait(), 0) << program.Output();
-  EXPECT_THAT(program.Output(), ::testing::HasSubstr("c_abi_settings: ok"));
+  RunCProgram("footfall_c_abi_settings", "c_abi_settings: ok");
 }
 
 }  // namespace
