@@ -17,11 +17,19 @@ set_target_properties(footfall_c_abi_smoke PROPERTIES
   C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF LINKER_LANGUAGE C)
 target_link_libraries(footfall_c_abi_smoke PRIVATE footfall::client m)
 
+# Every solver setting of the C ABI reaching the server, as the field it names.
+add_executable(footfall_c_abi_settings c_abi_settings.c)
+footfall_warnings(footfall_c_abi_settings)
+set_target_properties(footfall_c_abi_settings PROPERTIES
+  C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF LINKER_LANGUAGE C)
+target_link_libraries(footfall_c_abi_settings PRIVATE footfall::client m)
+
 footfall_add_test(footfall_client_tests
   SOURCES client_test.cc c_abi_test.cc
   LIBS footfall::client
   LABELS client)
-add_dependencies(footfall_client_tests footfall-server footfall_c_abi_smoke)
+add_dependencies(footfall_client_tests footfall-server footfall_c_abi_smoke
+                 footfall_c_abi_settings)
 
 # The client library and the C ABI over mutual TLS with bearer tokens (openssl-made certificates).
 footfall_add_test(footfall_client_security_tests
@@ -38,3 +46,10 @@ add_test(NAME footfall_client_find_package
           -DGENERATOR=${CMAKE_GENERATOR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/find_package_smoke.cmake)
 set_tests_properties(footfall_client_find_package PROPERTIES LABELS client TIMEOUT 120)
+
+# client/examples/unreal_anim_instance: an Unreal AnimInstance's steps (cm, Z up) on a real server.
+footfall_add_test(footfall_unreal_example_tests
+  SOURCES unreal_example_test.cc
+  LIBS footfall_unreal_example
+  LABELS client)
+add_dependencies(footfall_unreal_example_tests footfall-server)
