@@ -38,6 +38,9 @@ struct FootState {
   float smoothed_weight = 0.0f;        // [0, 1] last smoothed ground factor or weight
   float weight_velocity_per_s = 0.0f;  // its rate
   float weight_goal = 0.0f;            // last unsmoothed value it follows
+  // Planted where the engine showed it (solver_stages.h PlantWhereSeen), above its goal: it
+  // settles down onto the goal at the smoothing's pace, not the planted rate limit's.
+  bool settling = false;
   // Animation history (speed for derived contact, vertical speed for plant prediction).
   glm::vec3 previous_ankle{0.0f};              // animated ankle of the last frame
   glm::vec3 previous_reference{0.0f};          // animated reference joint of the last frame

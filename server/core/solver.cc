@@ -44,6 +44,9 @@ constexpr float kMinHeelLiftSin = 0.005f;
 // leaves the reach clamp little to do, meters.
 constexpr float kReachMargin_m = 0.005f;
 
+// A settling foot this close above its goal has settled (FootState::settling), meters.
+constexpr float kSettledGap_m = 1e-4f;
+
 // An animated sole point this far under the ground is in it (weight 1 at once), meters.
 constexpr float kPenetrationSlack_m = 0.005f;
 
@@ -156,13 +159,19 @@ glm::vec3 SmoothReference(const SolverSettings& settings, const FrameClock& cloc
   if (w.contact >= kPlantedContact) {
     // Rate limit while planted: the output moves (beyond the carried animation) at most
     // planted_max_speed_mps toward its goal.
-    const glm::vec3 move = residual - residual_before + goal_step;
+    // A foot planted where the engine showed it (PlantWhereSeen) settles down onto the goal
+    // unlimited: it must not float while it settles.
+    glm::vec3 move = residual - residual_before + goal_step;
+    const bool settling = fs.settling && move.y < 0.0f && residual.y >= 0.0f;
+    if (settling) move.y = 0.0f;
     const float max_step = settings.planted_max_speed_mps * clock.dt_s;
     const float move_length = glm::length(move);
     if (move_length > max_step) {
       const glm::vec3 limited = move * (max_step / move_length);
+      const float settle_y = residual.y, settle_rate = position_rate->y;
       residual = residual_before - goal_step + limited;
       *position_rate = limited / clock.dt_s;
+      if (settling) residual.y = settle_y, position_rate->y = settle_rate;
     }
   }
   // Never under the goal: the goal stands on the ground (or is the animation), so a lagging
@@ -452,6 +461,23 @@ void FootContact(const SolverSettings& settings, const FrameClock& clock,
   if (fs != nullptr) HoldDerivedContact(w->history ? clock.dt_s : 0.0f, fs, &w->contact);
 }
 
+void PlantWhereSeen(const FrameClock& clock, const FootWork& w, const glm::vec3& last_pelvis_offset,
+                    FootState* fs) {
+  if (!clock.smoothing || !w.history || fs == nullptr) return;
+  if (w.contact_given || w.contact < kPlantedContact || !(fs->smoothed_weight < 1.0f)) return;
+  const float seen = fs->smoothed_weight;
+  const glm::vec3 animated = fs->previous_reference + last_pelvis_offset;
+  fs->smoothed_position = glm::mix(animated, fs->smoothed_position, seen);
+  fs->smoothed_velocity_mps = glm::vec3(0.0f);
+  // The animation's ground rotation: its rotation less this frame's heel lift (FootGoal adds it).
+  const glm::quat animated_ground = fs->previous_rotation * glm::conjugate(w.heel_lift);
+  fs->smoothed_rotation = glm::normalize(glm::slerp(animated_ground, fs->smoothed_rotation, seen));
+  fs->smoothed_angular_velocity_rps = glm::vec3(0.0f);
+  fs->smoothed_weight = fs->weight_goal = 1.0f;
+  fs->weight_velocity_per_s = 0.0f;
+  fs->settling = true;
+}
+
 void LockFoot(const SolverSettings& settings, const FrameClock& clock, FootState* fs, FootWork* w) {
   w->goal_reference = w->live_reference;
   w->goal_ground_rotation = w->live_ground_rotation;
@@ -619,6 +645,9 @@ void StoreFootState(const FrameClock& clock, const FootInput& foot, const FootWo
   fs->smoothed_angular_velocity_rps = answer.rotation_rate_rps;
   fs->goal_position = w.goal_reference;
   fs->goal_rotation = w.goal_ground_rotation;
+  // Settled once on the goal, or lifted.
+  fs->settling = fs->settling && w.contact >= kPlantedContact &&
+                 answer.reference.y > w.goal_reference.y + kSettledGap_m;
   fs->smoothed_weight = weight.smoothed;
   fs->weight_velocity_per_s = weight.rate_per_s;
   fs->weight_goal = weight.target;
@@ -867,6 +896,7 @@ void CastWithCeilingRule(const GroundQuery& ground, std::span<GroundRay> rays,
     stage::ReadFootHistory(clock, input, foot, foot_state(i), &w);
     stage::FootContact(settings, clock, input, foot, floor_y, foot_state(i), &w);
     o.contact_weight = w.contact;
+    if (state != nullptr) stage::PlantWhereSeen(clock, w, state->pelvis_offset, foot_state(i));
     stage::LockFoot(settings, clock, foot_state(i), &w);
     stage::FootGoal(settings, foot, &w);
   }

@@ -11,6 +11,7 @@
 //   FitFootprint    the plane under the foot: grounded, the live (unlocked) target, the heel lift
 //   ReadFootHistory the foot's speeds since the last frame
 //   FootContact     the given curve, or contact derived from the animation (held on a stream)
+//   PlantWhereSeen  derived touchdown: the answer restarts where the engine showed the foot
 //   LockFoot        the lock state machine (foot_lock.h): the goal after locking
 //   FootGoal        the ankle goal from the reference goal, the goal rotation, the base weight
 //   PelvisTarget, SmoothPelvis         how far the hips come down, smoothed and rate-limited
@@ -162,6 +163,15 @@ void FootContact(const SolverSettings& settings, const FrameClock& clock,
 // >= 0.5) has contact 1, so it locks and is weighted at once; one whose contact dips below 0.5
 // for less than kMaxContactGap_s stays planted.
 void HoldDerivedContact(float dt_s, FootState* fs, float* contact);
+
+// Derived contact on a stream, a foot that plants while its weight is below 1 (it was swinging:
+// the engine showed it between the animation and the answer): the answer restarts from where the
+// foot was seen last frame, mix(animated + pelvis offset, answer, weight), at weight 1 from now
+// on, and its smoothing chases the goal from there (a lock taken this frame pins it there). A
+// weight ramp instead would slide the planted foot from the animation to its goal while it
+// stands. `last_pelvis_offset` is the offset answered last frame (world, meters).
+void PlantWhereSeen(const FrameClock& clock, const FootWork& w, const glm::vec3& last_pelvis_offset,
+                    FootState* fs);
 
 // Lock (stateful only; `fs` null: the goal is the live target): StepFootLock on the reference
 // joint's live target.

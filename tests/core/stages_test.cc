@@ -7,6 +7,7 @@
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <limits>
+#include <tuple>
 #include <vector>
 
 #include "server/core/continuity.h"
@@ -253,6 +254,42 @@ TEST(HoldDerivedContactStage, AShortDipStaysPlantedALongOneLifts) {
   stage::HoldDerivedContact(0.05f, &fs, &contact);  // past kMaxContactGap_s
   EXPECT_EQ(contact, 0.2f);
   EXPECT_FALSE(fs.derived_planted);
+}
+
+TEST(PlantWhereSeenStage, ADerivedTouchdownRestartsWhereTheEngineShowedTheFootAtWeightOne) {
+  stage::FrameClock clock;
+  clock.stateful = clock.continuous = clock.smoothing = true;
+  clock.dt_s = 1.0f / 60.0f;
+  FootState fs;
+  fs.initialized = true;
+  fs.previous_reference = {0.10f, 0.05f, 0.0f};  // the animated foot, last frame
+  fs.smoothed_position = {0.0f, 0.03f, 0.0f};    // the answer, last frame
+  fs.smoothed_weight = 0.25f;                    // swinging: mostly the animation was shown
+  stage::FootWork w;
+  w.history = true;
+  w.contact = 1.0f;  // derived, planted this frame
+  const glm::vec3 pelvis(0.0f, -0.02f, 0.0f);
+  FootState planted = fs;
+  stage::PlantWhereSeen(clock, w, pelvis, &planted);
+  // Seen: mix(animated + pelvis, answer, 0.25) = (0.075, 0.03, 0).
+  EXPECT_NEAR(glm::distance(planted.smoothed_position, glm::vec3(0.075f, 0.03f, 0.0f)), 0.0f,
+              1e-6f);
+  EXPECT_EQ(planted.smoothed_weight, 1.0f);
+  EXPECT_EQ(planted.weight_goal, 1.0f);
+  EXPECT_TRUE(planted.settling);
+
+  // A curve is the engine's word; a foot already at weight 1 or swinging is left alone.
+  for (const auto& [given, contact, weight] :
+       {std::tuple{true, 1.0f, 0.25f}, std::tuple{false, 0.2f, 0.25f},
+        std::tuple{false, 1.0f, 1.0f}}) {
+    FootState other = fs;
+    other.smoothed_weight = weight;
+    w.contact_given = given;
+    w.contact = contact;
+    stage::PlantWhereSeen(clock, w, pelvis, &other);
+    EXPECT_EQ(other.smoothed_position, fs.smoothed_position);
+    EXPECT_FALSE(other.settling);
+  }
 }
 
 TEST(LockFootStage, AStillPlantedFootIsPinnedWhereItStood) {
