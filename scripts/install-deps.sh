@@ -14,6 +14,8 @@ build_packages=(
   librsvg2-bin
   libssl-dev openssl
   clang libfuzzer-14-dev  # the libFuzzer targets (scripts/fuzz.sh)
+  python3-grpcio python3-protobuf python3-numpy python3-pytest  # client/python (label python)
+  blender  # client/blender: the add-on's headless test (label blender)
 )
 runtime_packages=(
   libgrpc++1.51 libgrpc29 libprotobuf32 libembree3-3 libtinygltf2d libspdlog1.10 libfmt9

@@ -38,3 +38,7 @@ add_test(NAME footfall_client_find_package
           -DGENERATOR=${CMAKE_GENERATOR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/find_package_smoke.cmake)
 set_tests_properties(footfall_client_find_package PROPERTIES LABELS client TIMEOUT 120)
+
+# The bindings over the proto: the Python package (label python), the Blender add-on (blender).
+add_subdirectory(python)
+add_subdirectory(blender)
