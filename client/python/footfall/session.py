@@ -415,10 +415,15 @@ class Session:
     def _start_stream_locked(self) -> None:
         self._generation += 1
         s = _Stream(self._generation)
+        try:
+            s.call = self._client._stream(self._requests(s), metadata=self._client._metadata)
+        except ValueError as e:  # the Client was closed: no stream now, try again later
+            self._last_status = str(e)
+            self._next_attempt = time.monotonic() + self._backoff_locked()
+            return
         self._stream = s
         self._streams = [x for x in self._streams if not x.done] + [s]
         self._counters.streams_started += 1
-        s.call = self._client._stream(self._requests(s), metadata=self._client._metadata)
         s.reader = threading.Thread(target=self._read, args=(s,), name="footfall-stream", daemon=True)
         s.reader.start()
 
