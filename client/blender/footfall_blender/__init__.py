@@ -15,7 +15,7 @@ bl_info = {
     "blender": (3, 4, 0),
     "location": "View3D > Sidebar > footfall",
     "description": "Keys IK targets (or feet) and the hips so that feet rest on the ground "
-                   "meshes of a collection, corrected by a footfall server",
+    "meshes of a collection, corrected by a footfall server",
     "category": "Animation",
 }
 

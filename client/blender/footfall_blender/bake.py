@@ -92,19 +92,26 @@ def collection_meshes(collection: bpy.types.Collection, depsgraph) -> list[footf
         points = co.reshape(-1, 3) @ world[:3, :3].T + world[:3, 3]
         if np.linalg.det(world[:3, :3]) < 0:  # mirrored: keep the triangles' front
             triangles = triangles.reshape(-1, 3)[:, ::-1].ravel()
-        meshes.append(footfall.Mesh(frames.points_to_canonical(points),
-                                    triangles.reshape(-1, 3).astype(np.uint32),
-                                    object_layer(obj, collection), obj.name))
+        meshes.append(
+            footfall.Mesh(
+                frames.points_to_canonical(points),
+                triangles.reshape(-1, 3).astype(np.uint32),
+                object_layer(obj, collection),
+                obj.name,
+            )
+        )
     return meshes
 
 
-def upload_collection(client: footfall.Client, level_id: str, collection: bpy.types.Collection,
-                      depsgraph) -> footfall.LevelInfo:
+def upload_collection(
+    client: footfall.Client, level_id: str, collection: bpy.types.Collection, depsgraph
+) -> footfall.LevelInfo:
     meshes = collection_meshes(collection, depsgraph)
     if not meshes:
         raise footfall.FootfallError(
             grpc.StatusCode.INVALID_ARGUMENT,
-            f"collection '{collection.name}' holds no mesh with triangles")
+            f"collection '{collection.name}' holds no mesh with triangles",
+        )
     return client.upload_meshes(level_id, meshes)
 
 
@@ -138,12 +145,20 @@ def sole_frames(armature: bpy.types.Object, legs: Sequence[Leg]) -> list[Matrix]
         if foot is None:
             raise KeyError(f"armature '{armature.name}' has no bone '{leg.foot_bone}'")
         toe = bones.get(leg.toe_bone) if leg.toe_bone else None
-        out.append(frames.sole_basis_local(foot.matrix_local, None if toe is None else toe.head_local))
+        out.append(
+            frames.sole_basis_local(foot.matrix_local, None if toe is None else toe.head_local)
+        )
     return out
 
 
-def sample_action(scene: bpy.types.Scene, armature: bpy.types.Object, legs: Sequence[Leg],
-                  hips_bone: str, root_bone: str, frame_range: tuple[int, int]) -> list[FrameSample]:
+def sample_action(
+    scene: bpy.types.Scene,
+    armature: bpy.types.Object,
+    legs: Sequence[Leg],
+    hips_bone: str,
+    root_bone: str,
+    frame_range: tuple[int, int],
+) -> list[FrameSample]:
     samples = []
     local_soles = sole_frames(armature, legs)
     for f in range(frame_range[0], frame_range[1] + 1):
@@ -162,10 +177,21 @@ def sample_action(scene: bpy.types.Scene, armature: bpy.types.Object, legs: Sequ
         root = _bone_world(armature, root_bone) if root_bone else armature.matrix_world.copy()
         if not root_bone and hips is not None:
             # No root bone: the root is under the hips, on the armature's floor.
-            root = Matrix.Translation((hips.translation.x, hips.translation.y,
-                                       armature.matrix_world.translation.z))
-        samples.append(FrameSample(f, feet, soles, toes, targets, contacts,
-                                   None if hips is None else hips.copy(), root.copy()))
+            root = Matrix.Translation(
+                (hips.translation.x, hips.translation.y, armature.matrix_world.translation.z)
+            )
+        samples.append(
+            FrameSample(
+                f,
+                feet,
+                soles,
+                toes,
+                targets,
+                contacts,
+                None if hips is None else hips.copy(),
+                root.copy(),
+            )
+        )
     return samples
 
 
@@ -181,16 +207,27 @@ def _poses(sample: FrameSample, velocity: Vector, character_id: int) -> footfall
     forward = sum((sole.col[2] for sole in sample.soles), Vector((0.0, 0.0, 0.0)))
     root_rotation = frames.rotation_to_canonical(frames.level_basis(forward))
     return footfall.PackedPoses.make(
-        [character_id], ankles, rotations, feet_per_character=len(ankles),
-        toe_positions=toes, contact_weights=weights,
+        [character_id],
+        ankles,
+        rotations,
+        feet_per_character=len(ankles),
+        toe_positions=toes,
+        contact_weights=weights,
         root_positions=[frames.vec_to_canonical(sample.root.translation)],
-        root_rotations=[root_rotation], root_velocities=[frames.vec_to_canonical(velocity)])
+        root_rotations=[root_rotation],
+        root_velocities=[frames.vec_to_canonical(velocity)],
+    )
 
 
-def correct_frames(client: footfall.Client, level_id: str, samples: Sequence[FrameSample], fps: float,
-                   settings: Optional[footfall.SolverSettings],
-                   progress: Callable[[float], None] = lambda _: None,
-                   timeout_s: float = 10.0) -> list[footfall.PackedCorrections]:
+def correct_frames(
+    client: footfall.Client,
+    level_id: str,
+    samples: Sequence[FrameSample],
+    fps: float,
+    settings: Optional[footfall.SolverSettings],
+    progress: Callable[[float], None] = lambda _: None,
+    timeout_s: float = 10.0,
+) -> list[footfall.PackedCorrections]:
     answers = []
     with client.open_session(level_id, settings=settings) as session:
         for i, sample in enumerate(samples):
@@ -198,8 +235,11 @@ def correct_frames(client: footfall.Client, level_id: str, samples: Sequence[Fra
             b = samples[min(len(samples) - 1, i + 1)].root.translation
             span = (min(len(samples) - 1, i + 1) - max(0, i - 1)) / fps
             velocity = (b - a) / span if span > 0 else Vector((0, 0, 0))
-            answers.append(session.correct(_poses(sample, velocity, 1), timeout_s=timeout_s,
-                                           time_s=sample.frame / fps))
+            answers.append(
+                session.correct(
+                    _poses(sample, velocity, 1), timeout_s=timeout_s, time_s=sample.frame / fps
+                )
+            )
             progress((i + 1) / len(samples))
     return answers
 
@@ -209,12 +249,15 @@ def _key(armature: bpy.types.Object, name: str, world: Matrix, frame: int) -> No
     pose_bone.matrix = armature.matrix_world.inverted() @ world
     pose_bone.keyframe_insert("location", frame=frame, group=name)
     mode = pose_bone.rotation_mode
-    path = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(mode, "rotation_euler")
+    path = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(
+        mode, "rotation_euler"
+    )
     pose_bone.keyframe_insert(path, frame=frame, group=name)
 
 
-def corrected_foot(foot: Matrix, basis: Matrix, answer: footfall.PackedCorrections,
-                   index: int) -> Matrix:
+def corrected_foot(
+    foot: Matrix, basis: Matrix, answer: footfall.PackedCorrections, index: int
+) -> Matrix:
     """The foot's world matrix after the correction, blended by the answer's weights. basis:
     the animated sole's frame (what was sent as the ankle rotation)."""
     ankle = foot.translation
@@ -228,10 +271,15 @@ def corrected_foot(foot: Matrix, basis: Matrix, answer: footfall.PackedCorrectio
     return Matrix.LocRotScale(position, delta.to_matrix() @ rot.to_matrix(), scale)
 
 
-def key_frames(context: bpy.types.Context, armature: bpy.types.Object, legs: Sequence[Leg],
-               hips_bone: str, samples: Sequence[FrameSample],
-               answers: Sequence[footfall.PackedCorrections],
-               progress: Callable[[float], None] = lambda _: None) -> int:
+def key_frames(
+    context: bpy.types.Context,
+    armature: bpy.types.Object,
+    legs: Sequence[Leg],
+    hips_bone: str,
+    samples: Sequence[FrameSample],
+    answers: Sequence[footfall.PackedCorrections],
+    progress: Callable[[float], None] = lambda _: None,
+) -> int:
     scene = context.scene
     keyed = 0
     for n, (sample, answer) in enumerate(zip(samples, answers)):
@@ -255,11 +303,20 @@ def key_frames(context: bpy.types.Context, armature: bpy.types.Object, legs: Seq
     return keyed
 
 
-def bake(context: bpy.types.Context, client: footfall.Client, level_id: str,
-         armature: bpy.types.Object, legs: Sequence[Leg], *, hips_bone: str = "",
-         root_bone: str = "", settings: Optional[footfall.SolverSettings] = None,
-         frame_range: Optional[tuple[int, int]] = None, keep_original_action: bool = True,
-         progress: Callable[[float], None] = lambda _: None) -> BakeReport:
+def bake(
+    context: bpy.types.Context,
+    client: footfall.Client,
+    level_id: str,
+    armature: bpy.types.Object,
+    legs: Sequence[Leg],
+    *,
+    hips_bone: str = "",
+    root_bone: str = "",
+    settings: Optional[footfall.SolverSettings] = None,
+    frame_range: Optional[tuple[int, int]] = None,
+    keep_original_action: bool = True,
+    progress: Callable[[float], None] = lambda _: None,
+) -> BakeReport:
     """Streams every frame of the armature's action and keys the answers (stages 2 to 4).
     With keep_original_action the keys go into a copy of the action ("<name>.footfall")."""
     scene = context.scene
@@ -273,8 +330,9 @@ def bake(context: bpy.types.Context, client: footfall.Client, level_id: str,
     current = scene.frame_current
     samples = sample_action(scene, armature, legs, hips_bone, root_bone, frame_range)
     try:
-        answers = correct_frames(client, level_id, samples, fps, settings,
-                                 lambda t: progress(0.5 * t))
+        answers = correct_frames(
+            client, level_id, samples, fps, settings, lambda t: progress(0.5 * t)
+        )
     finally:
         scene.frame_set(current)
     # Every frame is answered: only now is anything changed (a server that goes away mid-bake
@@ -283,8 +341,9 @@ def bake(context: bpy.types.Context, client: footfall.Client, level_id: str,
         baked = anim.action.copy()
         baked.name = anim.action.name + ".footfall"
         anim.action = baked
-    keyed = key_frames(context, armature, legs, hips_bone, samples, answers,
-                       lambda t: progress(0.5 + 0.5 * t))
+    keyed = key_frames(
+        context, armature, legs, hips_bone, samples, answers, lambda t: progress(0.5 + 0.5 * t)
+    )
     scene.frame_set(current)
     report = BakeReport(frames=len(samples), keyed_bones=keyed)
     for answer in answers:

@@ -2,8 +2,8 @@
 
 Blender: right-handed, +Z up, meters (at unit scale 1). footfall: right-handed, +Y up, meters.
 canonical = (x, z, -y): a proper rotation (-90 degrees about X), so triangle winding and
-handedness are kept. A foot's canonical frame: +Z forward (heel to toe, along the sole), +Y up (out of
-the sole), +X = up x forward; sole_basis_local finds it in a foot bone's axes.
+handedness are kept. A foot's canonical frame: +Z forward (heel to toe, along the sole), +Y up
+(out of the sole), +X = up x forward; sole_basis_local finds it in a foot bone's axes.
 """
 
 from __future__ import annotations

@@ -91,7 +91,7 @@ def length_delimited_fields(data: bytes) -> dict[int, bytes]:
             at += 4
         elif wire == _WIRE_LEN:
             size, at = read_varint(data, at)
-            fields.setdefault(key >> 3, []).append(bytes(view[at:at + size]))
+            fields.setdefault(key >> 3, []).append(bytes(view[at : at + size]))
             at += size
         else:
             raise ValueError(f"unsupported wire type {wire}")

@@ -13,7 +13,7 @@ Thread-safety: every method may be called from any thread (gRPC channels are thr
 
 from __future__ import annotations
 
-from typing import Iterator, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Iterator, Optional, Sequence, Union
 
 import grpc
 import numpy as np
@@ -22,6 +22,9 @@ from . import _wire
 from ._errors import FootfallError, from_rpc_error, invalid
 from .types import LevelInfo, Mesh, PackedCorrections, PackedPoses, RaycastResult, SolverSettings
 from .v1 import level_pb2, placement_pb2
+
+if TYPE_CHECKING:
+    from .session import Session
 
 _LEVELS = "/footfall.v1.LevelService/"
 _PLACEMENT = "/footfall.v1.FootPlacementService/"
@@ -89,9 +92,15 @@ class Client:
                     f"auth_token character {i + 1} is 0x{ord(ch):02X} "
                     "(a token is visible ASCII, 0x21 to 0x7E)"
                 )
-        root, cert, key = _pem(tls_root_certs_pem), _pem(tls_client_cert_pem), _pem(tls_client_key_pem)
+        root, cert, key = (
+            _pem(tls_root_certs_pem),
+            _pem(tls_client_cert_pem),
+            _pem(tls_client_key_pem),
+        )
         if (cert is None) != (key is None):
-            raise invalid("tls_client_cert_pem and tls_client_key_pem go together (both or neither)")
+            raise invalid(
+                "tls_client_cert_pem and tls_client_key_pem go together (both or neither)"
+            )
         use_tls = tls or root is not None or cert is not None
         self.address: str = address
         self.call_timeout_s = float(call_timeout_s)
@@ -116,24 +125,36 @@ class Client:
             self._channel = grpc.insecure_channel(address, options)
         identity = None  # requests already serialized: sent as they are
         self._raycast = self._channel.unary_unary(
-            _LEVELS + "Raycast", identity, level_pb2.RaycastResponse.FromString)
+            _LEVELS + "Raycast", identity, level_pb2.RaycastResponse.FromString
+        )
         self._upload = self._channel.stream_unary(
-            _LEVELS + "UploadLevel", identity, level_pb2.LevelInfo.FromString)
+            _LEVELS + "UploadLevel", identity, level_pb2.LevelInfo.FromString
+        )
         self._load = self._channel.unary_unary(
-            _LEVELS + "LoadLevel", level_pb2.LoadLevelRequest.SerializeToString,
-            level_pb2.LevelInfo.FromString)
+            _LEVELS + "LoadLevel",
+            level_pb2.LoadLevelRequest.SerializeToString,
+            level_pb2.LevelInfo.FromString,
+        )
         self._list = self._channel.unary_unary(
-            _LEVELS + "ListLevels", level_pb2.ListLevelsRequest.SerializeToString,
-            level_pb2.ListLevelsResponse.FromString)
+            _LEVELS + "ListLevels",
+            level_pb2.ListLevelsRequest.SerializeToString,
+            level_pb2.ListLevelsResponse.FromString,
+        )
         self._unload = self._channel.unary_unary(
-            _LEVELS + "UnloadLevel", level_pb2.UnloadLevelRequest.SerializeToString,
-            level_pb2.UnloadLevelResponse.FromString)
+            _LEVELS + "UnloadLevel",
+            level_pb2.UnloadLevelRequest.SerializeToString,
+            level_pb2.UnloadLevelResponse.FromString,
+        )
         self._correct = self._channel.unary_unary(
-            _PLACEMENT + "Correct", placement_pb2.PoseFrame.SerializeToString,
-            placement_pb2.CorrectionFrame.FromString)
+            _PLACEMENT + "Correct",
+            placement_pb2.PoseFrame.SerializeToString,
+            placement_pb2.CorrectionFrame.FromString,
+        )
         self._stream = self._channel.stream_stream(
-            _PLACEMENT + "StreamCorrections", placement_pb2.PoseFrame.SerializeToString,
-            placement_pb2.CorrectionFrame.FromString)
+            _PLACEMENT + "StreamCorrections",
+            placement_pb2.PoseFrame.SerializeToString,
+            placement_pb2.CorrectionFrame.FromString,
+        )
         if connect_timeout_s > 0:
             try:
                 grpc.channel_ready_future(self._channel).result(timeout=connect_timeout_s)
@@ -143,7 +164,9 @@ class Client:
                     hint = (
                         " (over TLS: or the server's certificate is not signed by "
                         "tls_root_certs_pem, does not name the host, or the server refused this "
-                        "client's certificate)" if use_tls else ""
+                        "client's certificate)"
+                        if use_tls
+                        else ""
                     )
                     raise FootfallError(
                         grpc.StatusCode.UNAVAILABLE,
@@ -179,7 +202,9 @@ class Client:
         version + 1). positions: (N, 3) float32 world vertices, meters; indices: (M, 3) uint32
         triangles; layer 0..31. Malformed input raises INVALID_ARGUMENT naming the argument and
         index before anything is sent."""
-        return self.upload_meshes(level_id, [Mesh(positions, indices, layer, name)], timeout_s=timeout_s)
+        return self.upload_meshes(
+            level_id, [Mesh(positions, indices, layer, name)], timeout_s=timeout_s
+        )
 
     def upload_meshes(
         self,
@@ -207,10 +232,14 @@ class Client:
             yield header.SerializeToString()
             for positions, triangles, mesh_layer, mesh_name in checked:
                 for first in range(0, triangles.shape[0], per_chunk):
-                    yield _mesh_chunk(positions, triangles[first:first + per_chunk], mesh_layer, mesh_name)
+                    yield _mesh_chunk(
+                        positions, triangles[first : first + per_chunk], mesh_layer, mesh_name
+                    )
 
         try:
-            info = self._upload(chunks(), timeout=timeout_s or self.level_timeout_s, metadata=self._metadata)
+            info = self._upload(
+                chunks(), timeout=timeout_s or self.level_timeout_s, metadata=self._metadata
+            )
         except grpc.RpcError as e:
             raise from_rpc_error(e) from None
         return LevelInfo.from_proto(info)
@@ -227,7 +256,9 @@ class Client:
         request = level_pb2.LoadLevelRequest(level_id=level_id, path=path)
         for pattern, rule_layer in layer_rules:
             request.layer_rules.add(pattern=pattern, layer=int(rule_layer))
-        return LevelInfo.from_proto(self._call(self._load, request, timeout_s or self.level_timeout_s))
+        return LevelInfo.from_proto(
+            self._call(self._load, request, timeout_s or self.level_timeout_s)
+        )
 
     def list_levels(self, *, timeout_s: Optional[float] = None) -> list[LevelInfo]:
         answer = self._call(self._list, level_pb2.ListLevelsRequest(), timeout_s)
@@ -297,9 +328,13 @@ class Client:
 
     # ---- internals --------------------------------------------------------------------------
 
-    def _call(self, method: grpc.UnaryUnaryMultiCallable, request: object, timeout_s: Optional[float]):
+    def _call(
+        self, method: grpc.UnaryUnaryMultiCallable, request: object, timeout_s: Optional[float]
+    ):
         try:
-            return method(request, timeout=timeout_s or self.call_timeout_s, metadata=self._metadata)
+            return method(
+                request, timeout=timeout_s or self.call_timeout_s, metadata=self._metadata
+            )
         except grpc.RpcError as e:
             raise from_rpc_error(e) from None
 
@@ -333,13 +368,16 @@ def _check_mesh(i: int, mesh: Mesh) -> tuple[np.ndarray, np.ndarray, Optional[in
     if bad.size:
         r, c = bad[0]
         raise invalid(
-            f"meshes[{i}].indices[{r}][{c}] is {t64[r, c]} (beyond {p.shape[0]} vertices)")
+            f"meshes[{i}].indices[{r}][{c}] is {t64[r, c]} (beyond {p.shape[0]} vertices)"
+        )
     if mesh.layer is not None and not 0 <= int(mesh.layer) <= 31:
         raise invalid(f"meshes[{i}].layer is {mesh.layer} (must be within [0, 31])")
     return p, t64.astype(np.uint32), None if mesh.layer is None else int(mesh.layer), mesh.name
 
 
-def _mesh_chunk(positions: np.ndarray, triangles: np.ndarray, layer: Optional[int], name: str) -> bytes:
+def _mesh_chunk(
+    positions: np.ndarray, triangles: np.ndarray, layer: Optional[int], name: str
+) -> bytes:
     """UploadLevelChunk{mesh}: the triangles with only the vertices they use, reindexed (every
     chunk is self-contained)."""
     used, local = np.unique(triangles.ravel(), return_inverse=True)
@@ -356,18 +394,22 @@ def _rays(o: np.ndarray, d: np.ndarray, reach: np.ndarray, layer_mask: Optional[
     """RaycastRequest.rays (field 2) for N rays, every ray the same size: Vec3 fields written
     even when zero, so each record has a fixed layout filled column by column."""
     n = o.shape[0]
-    mask = b"" if layer_mask is None else bytes([0x20]) + _wire.varints(np.array([layer_mask & 0xFFFFFFFF]))
+    mask = (
+        b""
+        if layer_mask is None
+        else bytes([0x20]) + _wire.varints(np.array([layer_mask & 0xFFFFFFFF]))
+    )
     body = 39 + len(mask)  # origin 17, direction 17, max_distance_m 5, layer_mask
     if body >= 128:
         raise AssertionError("ray record length needs a one-byte varint")
     rec = np.zeros((n, 2 + body), dtype=np.uint8)
     rec[:, 0:2] = (0x12, body)
     for start, key, vec in ((2, 0x0A, o), (19, 0x12, d)):
-        rec[:, start:start + 2] = (key, 15)
+        rec[:, start : start + 2] = (key, 15)
         for k, tag in enumerate((0x0D, 0x15, 0x1D)):
             at = start + 2 + 5 * k
             rec[:, at] = tag
-            rec[:, at + 1:at + 5] = vec[:, k].astype("<f4").view(np.uint8).reshape(n, 4)
+            rec[:, at + 1 : at + 5] = vec[:, k].astype("<f4").view(np.uint8).reshape(n, 4)
     rec[:, 36] = 0x1D
     rec[:, 37:41] = reach.astype("<f4").view(np.uint8).reshape(n, 4)
     if mask:

@@ -1,7 +1,7 @@
 """footfall.Session: one StreamCorrections stream, used once per frame of a tool or a simulation.
 
     session = client.open_session("demo")
-    session.submit(poses)                  # PackedPoses (numpy) or a PoseFrame message; never blocks
+    session.submit(poses)                  # PackedPoses or a PoseFrame message; never blocks
     latest = session.latest()              # never blocks
     if latest.available:
         latest.corrections.ik_position, latest.corrections.position_weight, ...
@@ -32,7 +32,7 @@ import dataclasses
 import random
 import threading
 import time
-from typing import Deque, Optional, Union
+from typing import TYPE_CHECKING, Deque, Optional, Union
 
 import grpc
 import numpy as np
@@ -40,6 +40,9 @@ import numpy as np
 from ._errors import FootfallError, code_from_int, invalid
 from .types import PackedCorrections, PackedPoses, SolverSettings
 from .v1 import placement_pb2, types_pb2
+
+if TYPE_CHECKING:
+    from .client import Client
 
 Answer = Union[PackedCorrections, placement_pb2.CorrectionFrame]
 Poses = Union[PackedPoses, placement_pb2.PoseFrame]
@@ -129,7 +132,7 @@ class Session:
 
     def __init__(
         self,
-        client: "Client",  # noqa: F821 (footfall.Client)
+        client: "Client",
         level_id: str = "",
         *,
         settings: Optional[SolverSettings] = None,
@@ -185,7 +188,9 @@ class Session:
         self._awaited_superseded = False
         self._counters = SessionStats()
         self._rtt: Deque[float] = collections.deque(maxlen=int(rtt_window))
-        self._supervisor = threading.Thread(target=self._supervise, name="footfall-session", daemon=True)
+        self._supervisor = threading.Thread(
+            target=self._supervise, name="footfall-session", daemon=True
+        )
         self._supervisor.start()
 
     # ---- the engine side --------------------------------------------------------------------
@@ -244,32 +249,42 @@ class Session:
                 if self._stream is None:
                     raise FootfallError(
                         grpc.StatusCode.UNAVAILABLE,
-                        f"no stream to {self._client.address} (reconnecting after: {self._last_status})")
+                        f"no stream to {self._client.address} "
+                        f"(reconnecting after: {self._last_status})",
+                    )
                 generation = self._stream.generation
             fid = self._submit(poses, frame_id, time_s, settings, level_id, awaited=True)
             with self._cv:
+
                 def changed() -> bool:
                     return self._stream is None or self._stream.generation != generation
 
                 self._cv.wait_for(
-                    lambda: self._awaited_result is not None or self._awaited_superseded
-                    or self._closed or changed(),
-                    timeout=max(0.0, deadline - time.monotonic()))
+                    lambda: self._awaited_result is not None
+                    or self._awaited_superseded
+                    or self._closed
+                    or changed(),
+                    timeout=max(0.0, deadline - time.monotonic()),
+                )
                 result = self._awaited_result
                 if result is not None:
                     error = None
                 elif self._awaited_superseded:
-                    error = FootfallError(grpc.StatusCode.ABORTED, f"frame {fid} was superseded by a newer frame")
+                    error = FootfallError(
+                        grpc.StatusCode.ABORTED, f"frame {fid} was superseded by a newer frame"
+                    )
                 elif self._closed:
                     error = FootfallError(grpc.StatusCode.CANCELLED, "the session is closing")
                 elif changed():
                     error = FootfallError(
                         grpc.StatusCode.UNAVAILABLE,
-                        f"the stream ended before frame {fid} was answered: {self._last_status}")
+                        f"the stream ended before frame {fid} was answered: {self._last_status}",
+                    )
                 else:
                     error = FootfallError(
                         grpc.StatusCode.DEADLINE_EXCEEDED,
-                        f"frame {fid} not answered within {int(timeout_s * 1000)} ms")
+                        f"frame {fid} not answered within {int(timeout_s * 1000)} ms",
+                    )
                 self._awaited_id = None
                 self._awaited_result = None
                 self._awaited_superseded = False
@@ -287,7 +302,9 @@ class Session:
             samples = sorted(self._rtt)
         stats.rtt_samples = len(samples)
         if samples:
-            rank = lambda p: samples[min(len(samples), max(1, int(np.ceil(p / 100.0 * len(samples))))) - 1]
+            rank = lambda p: samples[
+                min(len(samples), max(1, int(np.ceil(p / 100.0 * len(samples))))) - 1
+            ]
             stats.rtt_p50_ms, stats.rtt_p99_ms, stats.rtt_max_ms = rank(50), rank(99), samples[-1]
         return stats
 
@@ -316,8 +333,15 @@ class Session:
 
     # ---- internals --------------------------------------------------------------------------
 
-    def _submit(self, poses: Poses, frame_id: int, time_s: Optional[float],
-                settings: Optional[SolverSettings], level_id: str, awaited: bool) -> int:
+    def _submit(
+        self,
+        poses: Poses,
+        frame_id: int,
+        time_s: Optional[float],
+        settings: Optional[SolverSettings],
+        level_id: str,
+        awaited: bool,
+    ) -> int:
         with self._submit_lock:
             if isinstance(poses, PackedPoses):
                 frame = placement_pb2.PoseFrame()
@@ -328,7 +352,10 @@ class Session:
                 frame.CopyFrom(poses)
                 packed = frame.HasField("packed")
             else:
-                raise invalid(f"poses is a {type(poses).__name__} (expected PackedPoses or footfall.v1.PoseFrame)")
+                raise invalid(
+                    f"poses is a {type(poses).__name__} "
+                    "(expected PackedPoses or footfall.v1.PoseFrame)"
+                )
             fid = frame_id or frame.frame_id or self._last_frame_id + 1
             self._last_frame_id = max(self._last_frame_id, fid)
             frame.frame_id = fid
@@ -340,7 +367,11 @@ class Session:
                 frame.level_id = self.level_id
             if settings is not None:
                 frame.settings.CopyFrom(settings.to_proto())
-            counts = np.array(frame.packed.feet_counts, dtype=np.uint32) if packed else np.zeros(0, np.uint32)
+            counts = (
+                np.array(frame.packed.feet_counts, dtype=np.uint32)
+                if packed
+                else np.zeros(0, np.uint32)
+            )
             entry = _InFlight(fid, time.monotonic(), packed, counts)
             with self._cv:
                 self._counters.frames_submitted += 1
@@ -370,15 +401,18 @@ class Session:
         previous one is written, so this is the one-write-in-flight, latest-wins slot."""
         while True:
             with self._cv:
-                self._cv.wait_for(lambda: self._closed or stream.done or (
-                    self._pending is not None and self._stream is stream))
+                self._cv.wait_for(
+                    lambda: self._closed
+                    or stream.done
+                    or (self._pending is not None and self._stream is stream)
+                )
                 if self._closed or stream.done:
                     return
                 frame, entry = self._pending, self._pending_entry
                 self._pending = self._pending_entry = None
                 assert frame is not None and entry is not None
                 if self._desired is not None and self._desired_version > stream.settings_acked:
-                    # Not yet applied on this stream: the whole merged set (it includes the frame's).
+                    # Not yet applied on this stream: the whole merged set (with the frame's).
                     frame.settings.CopyFrom(self._desired)
                     entry.settings_version = self._desired_version
                     entry.settings = self._desired
@@ -404,8 +438,12 @@ class Session:
                     continue
                 s = self._stream
                 stall = self.stall_timeout_s
-                if (stall > 0 and self._in_flight and not s.cancel_requested
-                        and now - self._last_progress > stall):
+                if (
+                    stall > 0
+                    and self._in_flight
+                    and not s.cancel_requested
+                    and now - self._last_progress > stall
+                ):
                     s.cancel_requested = True
                     if s.call is not None:
                         s.call.cancel()  # the reader sees CANCELLED; _on_done schedules the retry
@@ -424,7 +462,9 @@ class Session:
         self._stream = s
         self._streams = [x for x in self._streams if not x.done] + [s]
         self._counters.streams_started += 1
-        s.reader = threading.Thread(target=self._read, args=(s,), name="footfall-stream", daemon=True)
+        s.reader = threading.Thread(
+            target=self._read, args=(s,), name="footfall-stream", daemon=True
+        )
         s.reader.start()
 
     def _read(self, s: _Stream) -> None:
@@ -482,18 +522,23 @@ class Session:
             self._latest_arrival = now
             self._cv.notify_all()
 
-    def _acknowledge_settings_locked(self, s: _Stream, sent: _InFlight,
-                                     answer: placement_pb2.CorrectionFrame) -> None:
+    def _acknowledge_settings_locked(
+        self, s: _Stream, sent: _InFlight, answer: placement_pb2.CorrectionFrame
+    ) -> None:
         if not answer.error:
             s.settings_acked = max(s.settings_acked, sent.settings_version)
             if sent.settings_version > self._accepted_version:
                 self._accepted_version = sent.settings_version
                 self._accepted = sent.settings
-        elif (answer.error_code == grpc.StatusCode.INVALID_ARGUMENT.value[0]
-              and sent.settings_version > self._accepted_version):
+        elif (
+            answer.error_code == grpc.StatusCode.INVALID_ARGUMENT.value[0]
+            and sent.settings_version > self._accepted_version
+        ):
             # The server refused the settings: back to the last accepted set, as a new version
             # so that it is sent until applied.
-            self._desired = self._accepted if self._accepted is not None else types_pb2.SolverSettings()
+            self._desired = (
+                self._accepted if self._accepted is not None else types_pb2.SolverSettings()
+            )
             self._desired_version += 1
 
     def _on_done(self, s: _Stream, status: str) -> None:

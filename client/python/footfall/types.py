@@ -191,7 +191,9 @@ class PackedPoses:
             else np.ascontiguousarray(feet_counts, dtype=np.uint32).ravel()
         )
         if counts.size != c:
-            raise invalid(f"feet_counts has {counts.size} entries (expected {c}, one per character)")
+            raise invalid(
+                f"feet_counts has {counts.size} entries (expected {c}, one per character)"
+            )
         f = int(counts.sum())
         flat3 = lambda name, a: _rows(name, np.asarray(a, np.float32).reshape(-1, 3), 3, f)
         ankles = flat3("ankle_positions", ankle_positions)
@@ -200,11 +202,15 @@ class PackedPoses:
         if ankle_rotations is None:
             feet[:, 3:7] = (0.0, 0.0, 0.0, 1.0)
         else:
-            feet[:, 3:7] = _rows("ankle_rotations", np.asarray(ankle_rotations, np.float32).reshape(-1, 4), 4, f)
+            feet[:, 3:7] = _rows(
+                "ankle_rotations", np.asarray(ankle_rotations, np.float32).reshape(-1, 4), 4, f
+            )
         if toe_positions is not None:
             feet[:, 7:10] = flat3("toe_positions", toe_positions)
         if contact_weights is not None:
-            feet[:, 10] = _rows("contact_weights", np.asarray(contact_weights, np.float32).reshape(-1, 1), 1, f)[:, 0]
+            feet[:, 10] = _rows(
+                "contact_weights", np.asarray(contact_weights, np.float32).reshape(-1, 1), 1, f
+            )[:, 0]
         roots = np.zeros((c, 10), dtype=np.float32)
         roots[:, 6] = 1.0
         if root_positions is None:
@@ -226,7 +232,9 @@ class PackedPoses:
         hips = None if hip_positions is None else flat3("hip_positions", hip_positions)
         legs = None
         if leg_lengths_m is not None:
-            legs = _rows("leg_lengths_m", np.asarray(leg_lengths_m, np.float32).reshape(-1, 1), 1, f)[:, 0]
+            legs = _rows(
+                "leg_lengths_m", np.asarray(leg_lengths_m, np.float32).reshape(-1, 1), 1, f
+            )[:, 0]
         return PackedPoses(ids, counts, roots, feet, hips, legs)
 
     @property
@@ -241,13 +249,21 @@ class PackedPoses:
         """Shapes only (the server checks the values, naming the field and index)."""
         c = self.character_ids.size
         if np.asarray(self.feet_counts).size != c:
-            raise invalid(f"feet_counts has {np.asarray(self.feet_counts).size} entries (expected {c})")
+            raise invalid(
+                f"feet_counts has {np.asarray(self.feet_counts).size} entries (expected {c})"
+            )
         _rows("roots", self.roots, 10, c)
         _rows("feet", self.feet, 11, int(np.asarray(self.feet_counts, np.uint64).sum()))
         if self.hip_positions is not None:
             _rows("hip_positions", self.hip_positions, 3, self.foot_count)
-        if self.leg_lengths_m is not None and np.asarray(self.leg_lengths_m).size != self.foot_count:
-            raise invalid(f"leg_lengths_m has {np.asarray(self.leg_lengths_m).size} entries (expected {self.foot_count})")
+        if (
+            self.leg_lengths_m is not None
+            and np.asarray(self.leg_lengths_m).size != self.foot_count
+        ):
+            raise invalid(
+                f"leg_lengths_m has {np.asarray(self.leg_lengths_m).size} entries "
+                f"(expected {self.foot_count})"
+            )
 
     def to_proto(self, out: placement_pb2.PackedPoses) -> None:
         """Writes these arrays into `out` (cleared first) through the wire format."""
@@ -276,7 +292,9 @@ class PackedCorrections:
     its columns: ik_position, ik_rotation, position_weight, rotation_weight, ground_point,
     ground_normal. foot_flags: bit 0 grounded, bit 1 locked, bit 2 plant predicted, bits 8..15
     ground layer. errors: character index -> why it was not solved (its rows stay, with zero
-    weights and no flags, so the arrays keep the request's alignment). error / error_code: the whole frame was not solved (stream)."""
+    weights and no flags, so the arrays keep the request's alignment). error / error_code: the
+    whole frame was not solved (stream).
+    """
 
     frame_id: int
     level_version: int
@@ -291,7 +309,8 @@ class PackedCorrections:
     ground_height_m: np.ndarray  # (C,) float32: ground under the capsule, world Y, m
     slope_deg: np.ndarray  # (C,) float32
     step_height_m: np.ndarray  # (C,) float32
-    ground_flags: np.ndarray  # (C,) uint32: bit 0 grounded, 1 step ahead, 2 climbable, 8..15 surface, 16..23 layer
+    # (C,) uint32: bit 0 grounded, 1 step ahead, 2 climbable, 8..15 surface, 16..23 layer
+    ground_flags: np.ndarray
     errors: dict[int, str]
     skipped_frames: int = 0
     error: str = ""
@@ -356,7 +375,9 @@ class PackedCorrections:
         self.pelvis_offsets *= np.float32(scale)
 
     @staticmethod
-    def from_proto(answer: placement_pb2.CorrectionFrame, feet_counts: np.ndarray) -> "PackedCorrections":
+    def from_proto(
+        answer: placement_pb2.CorrectionFrame, feet_counts: np.ndarray
+    ) -> "PackedCorrections":
         p = answer.packed
         fields = _wire.length_delimited_fields(p.SerializeToString())
         c = len(p.character_ids)

@@ -36,7 +36,9 @@ SLOPE_DEG = 10.0
 RISE = 3.0 * math.tan(math.radians(SLOPE_DEG))  # the slope's top, x = 6
 STEP_RISE_M = 0.12
 # Steps as deep as the walk's plants are apart (0.6 m), their noses 0.2 m behind the ankles, so
-# every plant lands on a tread: a foot straddling a nose is another matter (see the README).
+# every plant lands on a tread. (A foot straddling a nose is planted by the toes algorithm on its
+# ball, on the upper tread, with the heel over the edge: flat, not sunk, but this check's sole
+# point under the ankle would then be over the lower tread.)
 STEP_DEPTH_M = 0.6
 STEPS_X0 = 6.76
 DURATION_S = 9.0
@@ -48,6 +50,7 @@ def fail(message: str) -> None:
 
 
 # ---- the ground ----------------------------------------------------------------------------------
+
 
 def mesh_object(name: str, vertices, faces, collection) -> bpy.types.Object:
     mesh = bpy.data.meshes.new(name)
@@ -107,8 +110,14 @@ def build_ground() -> bpy.types.Collection:
         z0 = RISE + STEP_RISE_M * k
         z1 = z0 + STEP_RISE_M
         base = len(vertices)
-        vertices += [(x0, -1.5, z0), (x0, 1.5, z0), (x0, 1.5, z1), (x0, -1.5, z1),
-                     (x1, -1.5, z1), (x1, 1.5, z1)]
+        vertices += [
+            (x0, -1.5, z0),
+            (x0, 1.5, z0),
+            (x0, 1.5, z1),
+            (x0, -1.5, z1),
+            (x1, -1.5, z1),
+            (x1, 1.5, z1),
+        ]
         faces += [(base, base + 1, base + 2, base + 3), (base + 3, base + 2, base + 5, base + 4)]
     mesh_object("steps", vertices, faces, steps)
     return ground
@@ -129,6 +138,7 @@ def ground_bvh(ground: bpy.types.Collection) -> BVHTree:
 
 # ---- the walking armature ------------------------------------------------------------------------
 
+
 def foot_track(phase: float, t: float):
     """(x, z, planted) of one ankle at time t for a foot whose cycle starts at `phase` s."""
     u = (t - phase) / CYCLE_S
@@ -141,7 +151,12 @@ def foot_track(phase: float, t: float):
     w = (s - STANCE) / (1.0 - STANCE)
     a, b = plant_x(n), plant_x(n + 1)
     x = a + (b - a) * w
-    z = root_height(a) + (root_height(b) - root_height(a)) * w + ANKLE_M + LIFT_M * math.sin(math.pi * w)
+    z = (
+        root_height(a)
+        + (root_height(b) - root_height(a)) * w
+        + ANKLE_M
+        + LIFT_M * math.sin(math.pi * w)
+    )
     return x, z, False
 
 
@@ -160,7 +175,12 @@ def build_armature():
         foot = eb.new(f"foot.{side}")
         foot.head, foot.tail = (0, y, ANKLE_M), (0.13, y, TOE_M)
         toe = eb.new(f"toe.{side}")
-        toe.head, toe.tail, toe.parent, toe.use_connect = (0.13, y, TOE_M), (0.19, y, TOE_M), foot, True
+        toe.head, toe.tail, toe.parent, toe.use_connect = (
+            (0.13, y, TOE_M),
+            (0.19, y, TOE_M),
+            foot,
+            True,
+        )
     # The right foot follows an IK-goal-like target bone (what the bake keys for that leg); the
     # left foot is keyed itself.
     target = eb.new("target.R")
@@ -185,7 +205,11 @@ def build_armature():
             fx, fz, down = foot_track(phase, t)
             animated = "foot.L" if side == "L" else "target.R"
             pb = rig.pose.bones[animated]
-            pb.matrix = Matrix.Translation((fx, y, fz)) @ Matrix.Translation((0, -y, -ANKLE_M)) @ rest[animated]
+            pb.matrix = (
+                Matrix.Translation((fx, y, fz))
+                @ Matrix.Translation((0, -y, -ANKLE_M))
+                @ rest[animated]
+            )
             pb.keyframe_insert("location", frame=f)
             rig[f"contact_{side}"] = 1.0 if down else 0.0
             rig.keyframe_insert(f'["contact_{side}"]', frame=f)
@@ -195,6 +219,7 @@ def build_armature():
 
 
 # ---- the checks ----------------------------------------------------------------------------------
+
 
 def sole_errors(rig, bvh, planted):
     """Per planted foot and frame: the vertical gap between the ground and the sole under the
@@ -213,8 +238,10 @@ def sole_errors(rig, bvh, planted):
             gaps = []
             for joint, height in ((ankle, ANKLE_M), (toe, TOE_M)):
                 sole = joint - up * height
-                hit, _normal, _index, distance = bvh.ray_cast(sole + Vector((0, 0, 0.5)), Vector((0, 0, -1)), 2.0)
-                gaps.append(math.inf if hit is None else 0.5 - distance)
+                hit, _normal, _index, distance = bvh.ray_cast(
+                    sole + Vector((0, 0, 0.5)), Vector((0, 0, -1)), 2.0
+                )
+                gaps.append(math.inf if hit is None else distance - 0.5)
             errors.append((side, f, ankle.x, gaps))
     return errors
 
@@ -222,8 +249,20 @@ def sole_errors(rig, bvh, planted):
 def start_server(binary: str, tmp: pathlib.Path):
     log = tmp / "server.log"
     with open(log, "w") as out:
-        process = subprocess.Popen([binary, "--listen", "127.0.0.1:0", "--no-demo", "--threads", "2",
-                                    "--asset-root", str(tmp)], stdout=out, stderr=subprocess.STDOUT)
+        process = subprocess.Popen(
+            [
+                binary,
+                "--listen",
+                "127.0.0.1:0",
+                "--no-demo",
+                "--threads",
+                "2",
+                "--asset-root",
+                str(tmp),
+            ],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline:
         match = re.search(r"listening on (\S+)\n", log.read_text())
@@ -259,24 +298,30 @@ def run(args, address: str) -> None:
 
     before = sole_errors(rig, bvh, planted)
     off_before = sum(1 for *_, gaps in before if max(abs(g) for g in gaps) > TOLERANCE_M)
-    print(f"bake_test: {planted_count} planted feet, {off_before} off the ground by more than 1 cm before")
+    print(f"bake_test: {planted_count} planted feet, {off_before} off by more than 1 cm before")
     if off_before < planted_count // 4:
-        fail(f"the generated walk is too easy: only {off_before} of {planted_count} planted feet are off")
+        fail(f"the walk is too easy: only {off_before} of {planted_count} planted feet are off")
 
     s = bpy.context.scene.footfall
     s.server = "127.0.0.1:1"  # nobody there: the bake is cancelled, nothing is keyed
     s.ground, s.armature, s.hips_bone, s.root_bone, s.level_id = ground, rig, "hips", "root", "walk"
     for side in ("L", "R"):
         leg = s.legs.add()
-        leg.foot_bone, leg.toe_bone, leg.contact_property = f"foot.{side}", f"toe.{side}", f"contact_{side}"
+        leg.foot_bone, leg.toe_bone, leg.contact_property = (
+            f"foot.{side}",
+            f"toe.{side}",
+            f"contact_{side}",
+        )
         leg.ik_target_bone = "target.R" if side == "R" else ""
     action = rig.animation_data.action
     try:  # an operator called from Python raises what it reports as an error
         result = bpy.ops.footfall.bake_foot_placement()
     except RuntimeError as e:
         result = str(e)
-    if "UNAVAILABLE: no footfall server at 127.0.0.1:1" not in str(result) or \
-            rig.animation_data.action != action:
+    if (
+        "UNAVAILABLE: no footfall server at 127.0.0.1:1" not in str(result)
+        or rig.animation_data.action != action
+    ):
         fail(f"with no server the bake must be cancelled, say why, and leave the action: {result}")
 
     s.server = address
@@ -291,6 +336,7 @@ def run(args, address: str) -> None:
     # The level holds what the collection held: plane and landing on layer 0, the slope on layer
     # 1 from its object property, 4 treads and 4 risers on layer 2 from the Steps collection.
     import footfall
+
     info = {l.level_id: l for l in footfall.Client(address).list_levels()}["walk"]
     counts = info.layer_triangle_counts.tolist()[:3]
     if counts != [4, 2, 16] or abs(info.bounds_max[1] - (RISE + 4 * STEP_RISE_M)) > 1e-4:
@@ -300,11 +346,14 @@ def run(args, address: str) -> None:
     worst = max(after, key=lambda e: max(abs(g) for g in e[3]))
     bad = [e for e in after if max(abs(g) for g in e[3]) > TOLERANCE_M]
     sinking = [e for e in after if min(e[3]) < -TOLERANCE_M]
-    print(f"bake_test: after the bake {len(bad)} of {len(after)} planted feet off by more than 1 cm, "
-          f"worst {worst[0]} frame {worst[1]} x={worst[2]:.2f} gaps {worst[3]}")
+    print(
+        f"bake_test: after the bake {len(bad)} of {len(after)} planted feet off by more than 1 cm, "
+        f"worst {worst[0]} frame {worst[1]} x={worst[2]:.2f} gaps {worst[3]}"
+    )
     for e in bad[:10]:
         print("  off:", e)
     import os
+
     if os.environ.get("FOOTFALL_BAKE_DEBUG"):
         for e in after:
             print("  gaps:", e[0], e[1], round(e[2], 3), [round(g, 4) for g in e[3]])
@@ -314,8 +363,11 @@ def run(args, address: str) -> None:
     offsets = []
     for f in range(scene.frame_start, scene.frame_end + 1):
         scene.frame_set(f)
-        offsets.append((rig.matrix_world @ rig.pose.bones["hips"].matrix).translation.z
-                       - (rig.matrix_world @ rig.pose.bones["root"].matrix).translation.z - 0.9)
+        offsets.append(
+            (rig.matrix_world @ rig.pose.bones["hips"].matrix).translation.z
+            - (rig.matrix_world @ rig.pose.bones["root"].matrix).translation.z
+            - 0.9
+        )
     print(f"bake_test: hips offset from {min(offsets):.3f} to {max(offsets):.3f} m")
     if min(offsets) > -0.005 or max(offsets) > 1e-4:
         fail("the hips must be keyed down (never up) where a planted foot needs it")
@@ -326,7 +378,7 @@ def run(args, address: str) -> None:
 
 
 if __name__ == "__main__":
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
     parser = argparse.ArgumentParser()
     parser.add_argument("--zip", required=True)
     parser.add_argument("--server", required=True)

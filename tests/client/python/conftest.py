@@ -16,7 +16,9 @@ from typing import Optional
 
 import pytest
 
-BIN_DIR = pathlib.Path(os.environ.get("FOOTFALL_BIN_DIR", pathlib.Path(__file__).parents[3] / "build" / "bin"))
+BIN_DIR = pathlib.Path(
+    os.environ.get("FOOTFALL_BIN_DIR", pathlib.Path(__file__).parents[3] / "build" / "bin")
+)
 
 
 class ServerProcess:
@@ -35,9 +37,19 @@ class ServerProcess:
         log = self.tmp / f"server-{self.starts}.log"
         with open(log, "w") as out:
             self.process = subprocess.Popen(
-                [str(BIN_DIR / "footfall-server"), "--listen", listen, "--asset-root", str(self.tmp),
-                 "--threads", "2", *self.extra_args],
-                stdout=out, stderr=subprocess.STDOUT)
+                [
+                    str(BIN_DIR / "footfall-server"),
+                    "--listen",
+                    listen,
+                    "--asset-root",
+                    str(self.tmp),
+                    "--threads",
+                    "2",
+                    *self.extra_args,
+                ],
+                stdout=out,
+                stderr=subprocess.STDOUT,
+            )
         deadline = time.monotonic() + 20
         while time.monotonic() < deadline:
             match = re.search(r"listening on (\S+)\n", log.read_text())

@@ -24,11 +24,16 @@ def code_of(call) -> grpc.StatusCode:
 
 def test_unknown_level_is_not_found_everywhere(server):
     client = footfall.Client(server.address)
-    assert code_of(lambda: client.raycast("missing", [[0, 1, 0]], [[0, -1, 0]])) == grpc.StatusCode.NOT_FOUND
+    assert (
+        code_of(lambda: client.raycast("missing", [[0, 1, 0]], [[0, -1, 0]]))
+        == grpc.StatusCode.NOT_FOUND
+    )
     assert code_of(lambda: client.correct(crowd(3), "missing")) == grpc.StatusCode.NOT_FOUND
     with client.open_session("missing") as session:
         # The stream stays up; the frame's error comes back as the frame's status code.
-        assert code_of(lambda: session.correct(crowd(3), timeout_s=5.0)) == grpc.StatusCode.NOT_FOUND
+        assert (
+            code_of(lambda: session.correct(crowd(3), timeout_s=5.0)) == grpc.StatusCode.NOT_FOUND
+        )
         assert session.stats().frame_errors == 1
 
 
@@ -46,11 +51,18 @@ def test_bad_meshes_are_refused_before_sending_naming_the_argument(server):
     with pytest.raises(footfall.FootfallError) as e:
         client.upload_level("bad", nan, t)
     assert "positions[2][1]" in e.value.details
-    assert code_of(lambda: client.upload_level("bad", p[:, :2], t)) == grpc.StatusCode.INVALID_ARGUMENT
-    assert code_of(lambda: client.upload_level("bad", p, t, layer=32)) == grpc.StatusCode.INVALID_ARGUMENT
+    assert (
+        code_of(lambda: client.upload_level("bad", p[:, :2], t)) == grpc.StatusCode.INVALID_ARGUMENT
+    )
+    assert (
+        code_of(lambda: client.upload_level("bad", p, t, layer=32))
+        == grpc.StatusCode.INVALID_ARGUMENT
+    )
     assert code_of(lambda: client.upload_level("", p, t)) == grpc.StatusCode.INVALID_ARGUMENT
-    assert code_of(lambda: client.raycast("demo", [[0, 1, 0]], [[0, -1, 0], [0, -1, 0]])) == \
-        grpc.StatusCode.INVALID_ARGUMENT
+    assert (
+        code_of(lambda: client.raycast("demo", [[0, 1, 0]], [[0, -1, 0], [0, -1, 0]]))
+        == grpc.StatusCode.INVALID_ARGUMENT
+    )
     assert "bad" not in [level.level_id for level in client.list_levels()]
 
 
@@ -76,20 +88,32 @@ def test_no_server_is_unavailable():
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     address = f"127.0.0.1:{port}"
-    assert code_of(lambda: footfall.Client(address, connect_timeout_s=0.2)) == grpc.StatusCode.UNAVAILABLE
+    assert (
+        code_of(lambda: footfall.Client(address, connect_timeout_s=0.2))
+        == grpc.StatusCode.UNAVAILABLE
+    )
     client = footfall.Client(address, require_connection=False)
     assert code_of(lambda: client.raycast("demo", [[0, 1, 0]], [[0, -1, 0]], timeout_s=0.5)) in (
-        grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED)
+        grpc.StatusCode.UNAVAILABLE,
+        grpc.StatusCode.DEADLINE_EXCEEDED,
+    )
     with client.open_session("demo", reconnect_min_s=0.05) as session:
         session.submit(crowd(2))  # never blocks, never raises
         latest = session.latest()
         assert not latest.available and not latest.connected and latest.corrections is None
         assert code_of(lambda: session.correct(crowd(2), timeout_s=0.2)) in (
-            grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED)
+            grpc.StatusCode.UNAVAILABLE,
+            grpc.StatusCode.DEADLINE_EXCEEDED,
+        )
 
 
 def test_bad_options_are_invalid_arguments():
     assert code_of(lambda: footfall.Client("")) == grpc.StatusCode.INVALID_ARGUMENT
-    assert code_of(lambda: footfall.Client("127.0.0.1:1", auth_token="a b")) == grpc.StatusCode.INVALID_ARGUMENT
-    assert code_of(lambda: footfall.Client("127.0.0.1:1", tls_client_cert_pem="x")) == \
-        grpc.StatusCode.INVALID_ARGUMENT
+    assert (
+        code_of(lambda: footfall.Client("127.0.0.1:1", auth_token="a b"))
+        == grpc.StatusCode.INVALID_ARGUMENT
+    )
+    assert (
+        code_of(lambda: footfall.Client("127.0.0.1:1", tls_client_cert_pem="x"))
+        == grpc.StatusCode.INVALID_ARGUMENT
+    )

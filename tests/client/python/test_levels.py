@@ -81,7 +81,12 @@ def test_a_large_mesh_in_many_small_chunks_arrives_whole(server):
     assert info.vertex_count >= positions.shape[0]
     rng = np.random.default_rng(7)
     sample = positions[rng.choice(positions.shape[0], 400, replace=False)]
-    sample = sample[(sample[:, 0] > 0.05) & (sample[:, 0] < 11.95) & (sample[:, 2] > 0.05) & (sample[:, 2] < 11.95)]
+    sample = sample[
+        (sample[:, 0] > 0.05)
+        & (sample[:, 0] < 11.95)
+        & (sample[:, 2] > 0.05)
+        & (sample[:, 2] < 11.95)
+    ]
     origins = sample + np.array([0, 3, 0], np.float32)
     hits = client.raycast("wave", origins, np.tile([0, -1, 0], (len(sample), 1)))
     assert hits.hit.all()

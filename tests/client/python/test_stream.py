@@ -25,7 +25,8 @@ def crowd(n: int, lift_m: float = 0.05, seed: int = 1) -> footfall.PackedPoses:
     ankles[1::2, 0] += 0.12
     ankles[:, 1] = FLOOR_Y + FOOT_HEIGHT_M + lift_m
     return footfall.PackedPoses.make(
-        np.arange(1000, 1000 + n), ankles, contact_weights=np.ones(2 * n), root_positions=centers)
+        np.arange(1000, 1000 + n), ankles, contact_weights=np.ones(2 * n), root_positions=centers
+    )
 
 
 def wait_for(predicate, timeout_s: float = 10.0, step_s: float = 0.01) -> bool:
@@ -45,7 +46,9 @@ def expect_on_floor(answer: footfall.PackedCorrections, poses: footfall.PackedPo
     np.testing.assert_allclose(answer.ik_position[:, 1], FLOOR_Y + FOOT_HEIGHT_M, atol=2e-3)
     np.testing.assert_allclose(answer.ik_position[:, [0, 2]], poses.feet[:, [0, 2]], atol=2e-3)
     np.testing.assert_allclose(answer.ground_point[:, 1], FLOOR_Y, atol=1e-4)
-    np.testing.assert_allclose(answer.ground_normal, np.tile([0, 1, 0], (poses.foot_count, 1)), atol=1e-4)
+    np.testing.assert_allclose(
+        answer.ground_normal, np.tile([0, 1, 0], (poses.foot_count, 1)), atol=1e-4
+    )
     assert (answer.position_weight > 0.99).all()
     norms = np.linalg.norm(answer.ik_rotation, axis=1)
     np.testing.assert_allclose(norms, 1.0, atol=1e-4)
@@ -121,8 +124,10 @@ def test_nested_frames_as_messages(server):
     foot.ankle_rotation.w = 1
     answer = client.correct(frame, "floor")
     assert isinstance(answer, placement_pb2.CorrectionFrame)
-    assert answer.characters[0].feet[0].ik_position.y == np.float32(FLOOR_Y + FOOT_HEIGHT_M) or abs(
-        answer.characters[0].feet[0].ik_position.y - (FLOOR_Y + FOOT_HEIGHT_M)) < 2e-3
+    assert (
+        answer.characters[0].feet[0].ik_position.y == np.float32(FLOOR_Y + FOOT_HEIGHT_M)
+        or abs(answer.characters[0].feet[0].ik_position.y - (FLOOR_Y + FOOT_HEIGHT_M)) < 2e-3
+    )
     with client.open_session("floor") as session:
         streamed = session.correct(frame, timeout_s=5.0)
         assert abs(streamed.characters[0].feet[0].ik_position.y - (FLOOR_Y + FOOT_HEIGHT_M)) < 2e-3
@@ -132,8 +137,9 @@ def test_when_the_server_goes_away_latest_fades_to_zero_and_the_session_reconnec
     client = footfall.Client(server.address)
     client.upload_level("floor", *quad(-30, 30, -30, 30, y=FLOOR_Y))
     poses = crowd(4)
-    with client.open_session("floor", fade_time_s=0.3, stale_after_s=0.25,
-                             reconnect_min_s=0.05, reconnect_max_s=0.2) as session:
+    with client.open_session(
+        "floor", fade_time_s=0.3, stale_after_s=0.25, reconnect_min_s=0.05, reconnect_max_s=0.2
+    ) as session:
         session.correct(poses, timeout_s=5.0)
         server.kill()
         # Weights and pelvis fade to 0: the animation as it is, while the server is away.
@@ -150,6 +156,7 @@ def test_when_the_server_goes_away_latest_fades_to_zero_and_the_session_reconnec
             session.submit(poses)
             latest = session.latest()
             return latest.connected and latest.weight_scale == 1.0
+
         assert wait_for(answered_again, timeout_s=10.0, step_s=0.02)
         assert session.stats().reconnects >= 1
         expect_on_floor(session.latest().corrections, poses)
