@@ -17,9 +17,13 @@ from test_stream import FLOOR_Y, crowd
 def code_of(call) -> grpc.StatusCode:
     with pytest.raises(footfall.FootfallError) as e:
         call()
-    assert isinstance(e.value.code, grpc.StatusCode)
-    assert e.value.code.name in str(e.value)
-    return e.value.code
+    # Both idioms: footfall's attribute and grpc.RpcError's methods.
+    assert isinstance(e.value, grpc.RpcError)
+    assert isinstance(e.value.code(), grpc.StatusCode)
+    assert e.value.code == e.value.code() and e.value.status_code is e.value.code()
+    assert e.value.details() == e.value.details and isinstance(e.value.details, str)
+    assert str(e.value).startswith(e.value.code.name + ": ")
+    return e.value.code()
 
 
 def test_unknown_level_is_not_found_everywhere(server):
