@@ -188,6 +188,8 @@ class Session:
         self._awaited_superseded = False
         self._counters = SessionStats()
         self._rtt: Deque[float] = collections.deque(maxlen=int(rtt_window))
+        with self._cv:  # the first stream now, so that correct() right after finds it
+            self._start_stream_locked()
         self._supervisor = threading.Thread(
             target=self._supervise, name="footfall-session", daemon=True
         )
