@@ -14,6 +14,7 @@ build_packages=(
   librsvg2-bin
   libssl-dev openssl
   clang libfuzzer-14-dev  # the libFuzzer targets (scripts/fuzz.sh)
+  mono-mcs mono-runtime  # the Unity package's C# tests (ctest -L unity)
   python3-grpcio python3-protobuf python3-numpy python3-pytest  # client/python (label python)
   blender  # client/blender: the add-on's headless test (label blender)
 )
