@@ -53,3 +53,7 @@ footfall_add_test(footfall_unreal_example_tests
   LIBS footfall_unreal_example
   LABELS client)
 add_dependencies(footfall_unreal_example_tests footfall-server)
+
+# The bindings over the proto: the Python package (label python), the Blender add-on (blender).
+add_subdirectory(python)
+add_subdirectory(blender)
