@@ -46,6 +46,8 @@ constexpr float kReachMargin_m = 0.005f;
 
 // A settling foot this close above its goal has settled (FootState::settling), meters.
 constexpr float kSettledGap_m = 1e-4f;
+// A settling foot's height over its goal decays with this time constant, seconds.
+constexpr float kSettleTime_s = 0.005f;
 
 // An animated sole point this far under the ground is in it (weight 1 at once), meters.
 constexpr float kPenetrationSlack_m = 0.005f;
@@ -160,18 +162,21 @@ glm::vec3 SmoothReference(const SolverSettings& settings, const FrameClock& cloc
     // Rate limit while planted: the output moves (beyond the carried animation) at most
     // planted_max_speed_mps toward its goal.
     // A foot planted where the engine showed it (PlantWhereSeen) settles down onto the goal
-    // unlimited: it must not float while it settles.
+    // within about kSettleTime_s, whatever the rate limit: it must not float while it settles.
     glm::vec3 move = residual - residual_before + goal_step;
-    const bool settling = fs.settling && move.y < 0.0f && residual.y >= 0.0f;
+    const float above_m = residual_before.y - goal_step.y;  // last output over this goal
+    const bool settling = fs.settling && above_m > 0.0f;
     if (settling) move.y = 0.0f;
     const float max_step = settings.planted_max_speed_mps * clock.dt_s;
     const float move_length = glm::length(move);
     if (move_length > max_step) {
       const glm::vec3 limited = move * (max_step / move_length);
-      const float settle_y = residual.y, settle_rate = position_rate->y;
       residual = residual_before - goal_step + limited;
       *position_rate = limited / clock.dt_s;
-      if (settling) residual.y = settle_y, position_rate->y = settle_rate;
+    }
+    if (settling) {
+      residual.y = above_m * std::exp(-clock.dt_s / kSettleTime_s);
+      position_rate->y = (residual.y - above_m) / clock.dt_s;
     }
   }
   // Never under the goal: the goal stands on the ground (or is the animation), so a lagging

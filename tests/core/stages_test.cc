@@ -409,6 +409,36 @@ TEST(SmoothFootStage, AGoalJumpIsChasedNeverFromUnderTheGround) {
   EXPECT_EQ(snap.position, w.goal_position);
 }
 
+TEST(SmoothFootStage, AFootPlantedWhereSeenSettlesOntoTheGroundPastThePlantedRateLimit) {
+  SolverSettings settings;
+  settings.algorithm = core::Algorithm::kAnkle;
+  stage::FrameClock clock;
+  clock.stateful = clock.continuous = clock.smoothing = true;
+  clock.dt_s = 1.0f / 120.0f;
+  clock.spring = core::MakeSpringStep(core::SpringOmega(settings.smoothing_hz), clock.dt_s);
+  const FootInput foot = Foot({0, 0.12f, 0}, YawPitchRoll(0), std::nullopt);
+  stage::FootWork w;
+  w.history = true;
+  w.contact = 1.0f;
+  w.pin_fraction = 1.0f;
+  w.reference = foot.ankle_position;
+  w.flat_forward = {0, 0, 1};
+  w.goal_reference = w.goal_position = {0, 0.08f, 0};  // the ground 4 cm under the answer
+  FootState fs;
+  fs.initialized = true;
+  fs.previous_reference = foot.ankle_position;
+  fs.previous_rotation = foot.ankle_rotation;
+  fs.goal_position = w.goal_reference;
+  fs.smoothed_position = {0, 0.12f, 0};
+  FootState limited = fs;
+  const float limited_y = stage::SmoothFoot(settings, clock, foot, &limited, &w).position.y;
+  EXPECT_NEAR(limited_y, 0.12f - settings.planted_max_speed_mps * clock.dt_s, 1e-4f);
+  fs.settling = true;
+  const float settled_y = stage::SmoothFoot(settings, clock, foot, &fs, &w).position.y;
+  EXPECT_LT(settled_y, 0.08f + 0.01f);  // most of the 4 cm in one frame
+  EXPECT_GE(settled_y, 0.08f);          // never under the goal
+}
+
 TEST(LimitReachStage, WithThePelvisNoAnswerLiesBeyondTheLeg) {
   SolverSettings settings;
   settings.pelvis = true;
