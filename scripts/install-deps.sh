@@ -14,11 +14,14 @@ build_packages=(
   librsvg2-bin
   libssl-dev openssl
   clang libfuzzer-14-dev  # the libFuzzer targets (scripts/fuzz.sh)
+  prometheus-cpp-dev libcivetweb-dev libjs-three  # --metrics and --viewer (server/observe)
+  prometheus chromium libcurl4-openssl-dev        # their tests: real Prometheus, real browser
 )
 runtime_packages=(
   libgrpc++1.51 libgrpc29 libprotobuf32 libembree3-3 libtinygltf2d libspdlog1.10 libfmt9
   ca-certificates
   libssl3
+  libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1 libjs-three
 )
 
 packages=("${build_packages[@]}")

@@ -4,9 +4,12 @@
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "server/observe/metrics_endpoint.h"
+#include "server/observe/viewer_server.h"
 #include "server/service/server.h"
 
 int main(int argc, char** argv) {
@@ -17,6 +20,9 @@ int main(int argc, char** argv) {
   footfall::service::Limits& limits = options.limits;
   footfall::service::SecurityOptions& security = options.security;
   bool no_reflection = false;
+  std::string metrics_address;
+  footfall::observe::ViewerOptions viewer_options;
+  viewer_options.address.clear();
 
   CLI::App app{"footfall-server: foot placement as a service (gRPC, Embree)"};
   app.add_option("--listen", options.listen, "host:port (port 0 picks one) or unix:/path")
@@ -75,6 +81,15 @@ int main(int argc, char** argv) {
   app.add_option("--read-only-token-file", security.read_only_token_file,
                  "bearer tokens that may stream, correct and raycast, not load/upload/unload");
   app.add_flag("--no-reflection", no_reflection, "do not serve grpc.reflection");
+  app.add_option("--metrics", metrics_address,
+                 "serve Prometheus metrics at http://ADDR/metrics (host:port, port 0 picks one; "
+                 "a bare PORT is loopback)");
+  app.add_option("--viewer", viewer_options.address,
+                 "serve the live viewer at http://ADDR/ (host:port, port 0 picks one; a bare PORT "
+                 "is loopback)");
+  app.add_option("--viewer-three-dir", viewer_options.three_dir,
+                 "folder of three.min.js and examples/js/controls/OrbitControls.js")
+      ->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
@@ -90,6 +105,8 @@ int main(int argc, char** argv) {
   }
   options.demo_level = !no_demo;
   security.reflection = !no_reflection;
+  options.record_metrics = !metrics_address.empty();
+  options.frame_feed = !viewer_options.address.empty();
 
   // Signals are taken by sigwait below; block them before any thread starts so that every
   // thread inherits the mask.
@@ -112,6 +129,26 @@ int main(int argc, char** argv) {
                 static_cast<unsigned long long>(info.version),
                 static_cast<unsigned long long>(info.triangle_count));
   }
+  std::unique_ptr<footfall::observe::MetricsEndpoint> metrics;
+  if (!metrics_address.empty()) {
+    auto started = footfall::observe::MetricsEndpoint::Start(metrics_address, server->get());
+    if (!started.ok()) {
+      spdlog::error("cannot start: {}", started.status().message());
+      return 1;
+    }
+    metrics = std::move(*started);
+    std::printf("metrics on http://%s/metrics\n", metrics->address().c_str());
+  }
+  std::unique_ptr<footfall::observe::ViewerServer> viewer;
+  if (!viewer_options.address.empty()) {
+    auto started = footfall::observe::ViewerServer::Start(viewer_options, server->get());
+    if (!started.ok()) {
+      spdlog::error("cannot start: {}", started.status().message());
+      return 1;
+    }
+    viewer = std::move(*started);
+    std::printf("viewer on http://%s/\n", viewer->address().c_str());
+  }
   std::printf("try: build/bin/footfall-cli --server %s raycast demo 0 2 0\n", address.c_str());
   std::fflush(stdout);
 
@@ -131,6 +168,8 @@ int main(int argc, char** argv) {
     }
   }
   spdlog::info("signal {}: NOT_SERVING, finishing streams, stopping", signal);
+  viewer.reset();
+  metrics.reset();
   (*server)->Shutdown();
   (*server)->Wait();
   spdlog::info("stopped");

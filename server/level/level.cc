@@ -125,6 +125,7 @@ struct Level::Impl {
     // contiguous run starting at `first_triangle` (the common single-layer case: no table).
     std::vector<uint32_t> triangle_index;
     uint32_t first_triangle = 0;
+    uint32_t prim_count = 0;  // triangles of this geometry (0: an unused geomID)
 
     uint32_t TriangleIndex(uint32_t prim_id) const {
       return triangle_index.empty() ? first_triangle + prim_id : triangle_index[prim_id];
@@ -249,6 +250,7 @@ core::StatusOr<std::shared_ptr<const Level>> Level::Build(
         std::memcpy(index_data + 3 * size_t{prim}, &mesh.indices[3 * t], 3 * sizeof(uint32_t));
         ++prim;
       }
+      table.prim_count = prim;
       if (!contiguous) {
         table.triangle_index.reserve(prim);
         for (size_t t = 0; t < triangle_count; ++t) {
@@ -392,6 +394,27 @@ void Level::CastRays(std::span<const core::GroundRay> rays, std::span<core::Grou
                                        {single.hit.Ng_x, single.hit.Ng_y, single.hit.Ng_z},
                                        single.hit.geomID, single.hit.primID)
                       : Miss();
+  }
+}
+
+void Level::ExportMesh(std::vector<float>* positions, std::vector<uint32_t>* indices,
+                       std::vector<uint8_t>* layers) const {
+  positions->clear();
+  indices->clear();
+  layers->clear();
+  for (uint32_t geom_id = 0; geom_id < impl_->geometries.size(); ++geom_id) {
+    const Impl::Geometry& table = impl_->geometries[geom_id];
+    if (table.prim_count == 0) continue;
+    RTCGeometry geometry = rtcGetGeometry(impl_->scene.get(), geom_id);
+    if (positions->empty()) {
+      const auto* vertices =
+          static_cast<const float*>(rtcGetGeometryBufferData(geometry, RTC_BUFFER_TYPE_VERTEX, 0));
+      positions->assign(vertices, vertices + 3 * info_.vertex_count);
+    }
+    const auto* index_data =
+        static_cast<const uint32_t*>(rtcGetGeometryBufferData(geometry, RTC_BUFFER_TYPE_INDEX, 0));
+    indices->insert(indices->end(), index_data, index_data + 3 * size_t{table.prim_count});
+    layers->insert(layers->end(), table.prim_count, static_cast<uint8_t>(table.layer));
   }
 }
 

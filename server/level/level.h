@@ -64,6 +64,12 @@ class Level final : public core::GroundQuery {
   void CastRays(std::span<const core::GroundRay> rays,
                 std::span<core::GroundHit> hits) const override;
 
+  // The triangles the scene holds (degenerate ones are not), read back from Embree's buffers for
+  // the live viewer: `positions` x y z per vertex (world, meters; every vertex of the level),
+  // `indices` three per triangle, `layers` one per triangle, grouped by layer. Allocates.
+  void ExportMesh(std::vector<float>* positions, std::vector<uint32_t>* indices,
+                  std::vector<uint8_t>* layers) const;
+
  private:
   Level();
   struct Impl;  // the Embree scene and the (geomID, primID) -> triangle tables

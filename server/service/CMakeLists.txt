@@ -10,6 +10,8 @@ add_library(footfall_service STATIC
   frame_solver.cc
   token_auth.cc
   transport_security.cc
+  service_metrics.cc
+  frame_feed.cc
 )
 add_library(footfall::service ALIAS footfall_service)
 footfall_warnings(footfall_service)

@@ -90,9 +90,12 @@ grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRe
     spdlog::warn("LoadLevel '{}' refused: {}", level_id, CapStatusMessage(mesh.status().message()));
     return ToGrpcStatus(mesh.status());
   }
+  const bool replaces = store_->Get(request->level_id()) != nullptr;
   auto info =
       store_->Commit(request->level_id(), *mesh, *rules, display_name, MillisecondsSince(start));
   if (!info.ok()) return ToGrpcStatus(info.status());
+  stats_.loads_committed.fetch_add(1, std::memory_order_relaxed);
+  if (replaces) stats_.reloads.fetch_add(1, std::memory_order_relaxed);
   spdlog::info("level '{}' v{} loaded from {}: {} triangles, {:.1f} ms", level_id, info->version,
                display_name, info->triangle_count, info->build_ms);
   ToProto(*info, response);
@@ -289,6 +292,7 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
                ? core::Status(core::StatusCode::kUnavailable, "the client went away")
                : core::Status::Ok();
   };
+  const bool replaces = store_->Get(header.level_id()) != nullptr;
   auto info = store_->Commit(header.level_id(), mesh, *rules, "upload:" + level_id,
                              MillisecondsSince(start), still_wanted);
   if (!info.ok()) {
@@ -296,6 +300,7 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
     return ToGrpcStatus(info.status());
   }
   stats_.uploads_committed.fetch_add(1, std::memory_order_relaxed);
+  if (replaces) stats_.reloads.fetch_add(1, std::memory_order_relaxed);
   spdlog::info("level '{}' v{} uploaded: {} chunks, {} triangles, {:.1f} ms", level_id,
                info->version, chunk_index, info->triangle_count, info->build_ms);
   ToProto(*info, response);

@@ -28,6 +28,8 @@ struct LevelStats {
   std::atomic<int64_t> upload_bytes_held{0};  // mesh bytes held by open uploads, freed as each ends
   std::atomic<uint64_t> uploads_committed{0};  // uploads that became a level version
   std::atomic<uint64_t> uploads_abandoned{0};  // cancelled, timed out or broken: nothing committed
+  std::atomic<uint64_t> loads_committed{0};    // LoadLevel calls that became a level version
+  std::atomic<uint64_t> reloads{0};  // loads and uploads that replaced a level already loaded
 };
 
 // UploadLevel commits only when the client half-closes the stream normally and, when the header

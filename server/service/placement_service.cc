@@ -34,6 +34,7 @@ struct CorrectCall {
   DecodedFrame frame;
   std::shared_ptr<const level::Level> level;
   Clock::time_point start;
+  CountingGround counting;  // used when metrics are on
 };
 
 // One received PoseFrame and the arena it is parsed into. Protobuf's Clear (which every parse
@@ -81,6 +82,7 @@ class PlacementService::StreamReactor final
   // `peer` was admitted (PlacementService::Admit); released in OnDone.
   StreamReactor(PlacementService* service, std::string peer)
       : service_(service), peer_(std::move(peer)), session_(service->defaults_, service->limits_) {
+    if (service_->feed_ != nullptr) feed_entry_ = service_->feed_->Open(peer_);
     service_->Register(this);
     StartRead(read_->Fresh());
   }
@@ -121,6 +123,7 @@ class PlacementService::StreamReactor final
 
   void OnWriteDone(bool ok) override {
     if (ok) service_->stats_.frames_answered.fetch_add(1, std::memory_order_relaxed);
+    if (ok && feed_entry_) feed_entry_->Answered(Clock::now() - start_);
     bool process = false;
     bool finish = false;
     grpc::Status status = grpc::Status::OK;
@@ -149,6 +152,10 @@ class PlacementService::StreamReactor final
   }
 
   void OnDone() override {
+    if (feed_entry_) service_->feed_->Close(feed_entry_);
+    if (ServiceMetrics* metrics = service_->metrics_) {
+      metrics->tracked_characters.fetch_sub(tracked_, std::memory_order_relaxed);
+    }
     service_->Unregister(this);
     service_->Release(peer_);
     delete this;
@@ -187,13 +194,35 @@ class PlacementService::StreamReactor final
       write_.clear_packed();
       write_.set_error(grpc_status.error_message());
       write_.set_error_code(static_cast<int32_t>(grpc_status.error_code()));
+      if (ServiceMetrics* metrics = service_->metrics_) {
+        metrics->CountError(metrics->frame_errors, static_cast<int>(grpc_status.error_code()));
+      }
       level_.reset();
       Write();
       return;
     }
-    service_->solver_.Solve(*level_, session_.states(), &session_.frame(), [this] {
+    const core::GroundQuery* ground = level_.get();
+    if (ServiceMetrics* metrics = service_->metrics_) {
+      const auto tracked = static_cast<int64_t>(session_.character_count());
+      if (tracked != tracked_) {
+        metrics->tracked_characters.fetch_add(tracked - tracked_, std::memory_order_relaxed);
+        tracked_ = tracked;
+      }
+      counting_.Reset(ground);
+      ground = &counting_;
+    }
+    service_->solver_.Solve(*ground, session_.states(), &session_.frame(), [this] {
       EncodeCorrections(session_.frame(), &write_);
       write_.set_level_version(level_->info().version);
+      if (ServiceMetrics* metrics = service_->metrics_) {
+        RecordSolvedFrame(metrics, ServiceMetrics::kStream, session_.frame(), counting_.rays());
+      }
+      if (feed_entry_) {
+        const Clock::time_point now = Clock::now();
+        feed_entry_->Publish(session_.frame(), write_.frame_id(), work_->frame().time_s(),
+                             level_->info().level_id, level_->info().version,
+                             static_cast<uint32_t>(MicrosecondsSince(start_)), now);
+      }
       level_.reset();
       Write();
     });
@@ -204,9 +233,17 @@ class PlacementService::StreamReactor final
       std::lock_guard lock(mutex_);
       write_.set_skipped_frames(skipped_);
       service_->stats_.frames_skipped.fetch_add(skipped_, std::memory_order_relaxed);
+      if (ServiceMetrics* metrics = service_->metrics_) {
+        metrics->frames_skipped.fetch_add(skipped_, std::memory_order_relaxed);
+      }
       skipped_ = 0;
     }
-    write_.set_server_time_us(MicrosecondsSince(start_));
+    const Clock::duration server_time = Clock::now() - start_;
+    write_.set_server_time_us(static_cast<uint64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(server_time).count()));
+    if (ServiceMetrics* metrics = service_->metrics_) {
+      metrics->frame_server_seconds.Observe(server_time);
+    }
     StartWrite(&write_);
   }
 
@@ -225,6 +262,9 @@ class PlacementService::StreamReactor final
   pb::CorrectionFrame write_;
   std::shared_ptr<const level::Level> level_;  // snapshot for work_, held while solving
   Clock::time_point start_;
+  CountingGround counting_;                       // over level_ while solving, metrics on
+  std::shared_ptr<FrameFeed::Entry> feed_entry_;  // null when the viewer is off
+  int64_t tracked_ = 0;  // session_'s characters as counted in tracked_characters (metrics on)
 
   std::mutex mutex_;   // guards the flags and counters below
   bool busy_ = false;  // a frame is being solved or written
@@ -263,12 +303,23 @@ grpc::ServerUnaryReactor* PlacementService::Correct(grpc::CallbackServerContext*
     return reactor;
   }
   CorrectCall* raw = call.release();
-  solver_.Solve(*raw->level, {}, &raw->frame, [this, raw, reactor, request, response] {
+  const core::GroundQuery* ground = raw->level.get();
+  if (metrics_ != nullptr) {
+    raw->counting.Reset(ground);
+    ground = &raw->counting;
+  }
+  solver_.Solve(*ground, {}, &raw->frame, [this, raw, reactor, request, response] {
     std::unique_ptr<CorrectCall> owned(raw);
     EncodeCorrections(owned->frame, response);
     response->set_frame_id(request->frame_id());
     response->set_level_version(owned->level->info().version);
-    response->set_server_time_us(MicrosecondsSince(owned->start));
+    const Clock::duration server_time = Clock::now() - owned->start;
+    response->set_server_time_us(static_cast<uint64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(server_time).count()));
+    if (metrics_ != nullptr) {
+      RecordSolvedFrame(metrics_, ServiceMetrics::kCorrect, owned->frame, owned->counting.rays());
+      metrics_->frame_server_seconds.Observe(server_time);
+    }
     stats_.frames_answered.fetch_add(1, std::memory_order_relaxed);
     reactor->Finish(grpc::Status::OK);
   });

@@ -13,8 +13,10 @@
 #include "footfall/v1/placement.grpc.pb.h"
 #include "server/core/settings.h"
 #include "server/level/level_store.h"
+#include "server/service/frame_feed.h"
 #include "server/service/frame_solver.h"
 #include "server/service/limits.h"
+#include "server/service/service_metrics.h"
 #include "server/service/worker_pool.h"
 
 namespace footfall::service {
@@ -46,6 +48,13 @@ class PlacementService final : public ::footfall::v1::FootPlacementService::Call
 
   const PlacementStats& stats() const { return stats_; }
 
+  // Observability, set before the service is registered (both may stay null: nothing is then
+  // recorded or published). `metrics` and `feed` must outlive the service.
+  void Observe(ServiceMetrics* metrics, FrameFeed* feed) {
+    metrics_ = metrics;
+    feed_ = feed;
+  }
+
  private:
   class StreamReactor;
   friend class StreamReactor;
@@ -61,6 +70,8 @@ class PlacementService final : public ::footfall::v1::FootPlacementService::Call
   core::SolverSettings defaults_;
   Limits limits_;
   PlacementStats stats_;
+  ServiceMetrics* metrics_ = nullptr;
+  FrameFeed* feed_ = nullptr;
   std::atomic<bool> shutting_down_{false};
   std::mutex streams_mutex_;
   std::unordered_set<StreamReactor*> streams_;              // guarded by streams_mutex_

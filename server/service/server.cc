@@ -94,6 +94,9 @@ core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
       std::make_unique<LevelService>(s->store_.get(), options.asset_root, options.limits);
   s->placement_ = std::make_unique<PlacementService>(s->store_.get(), s->pool_.get(),
                                                      options.defaults, options.limits);
+  if (options.record_metrics) s->metrics_ = std::make_unique<ServiceMetrics>();
+  if (options.frame_feed) s->feed_ = std::make_unique<FrameFeed>();
+  s->placement_->Observe(s->metrics_.get(), s->feed_.get());
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -103,6 +106,11 @@ core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
   builder.AddListeningPort(options.listen, *credentials, &selected_port);
   builder.SetMaxReceiveMessageSize(options.limits.max_message_bytes);
   builder.SetMaxSendMessageSize(options.limits.max_message_bytes);
+  if (s->metrics_) {
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> creators;
+    creators.push_back(std::make_unique<MetricsInterceptorFactory>(s->metrics_.get()));
+    builder.experimental().SetInterceptorCreators(std::move(creators));
+  }
   builder.RegisterService(s->level_service_.get());
   builder.RegisterService(s->placement_.get());
   s->server_ = builder.BuildAndStart();

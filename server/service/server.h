@@ -15,10 +15,12 @@
 #include "server/core/status.h"
 #include "server/level/embree_device.h"
 #include "server/level/level_store.h"
+#include "server/service/frame_feed.h"
 #include "server/service/level_service.h"
 #include "server/service/limits.h"
 #include "server/service/placement_service.h"
 #include "server/service/security_options.h"
+#include "server/service/service_metrics.h"
 #include "server/service/token_auth.h"
 #include "server/service/worker_pool.h"
 
@@ -34,6 +36,11 @@ struct ServerOptions {
   Limits limits;
   SecurityOptions security;
   core::SolverSettings defaults;
+  // Observability (server/observe exports them): record ServiceMetrics and install the gRPC
+  // metrics interceptor; keep a FrameFeed of the streams for the live viewer. Off: nothing is
+  // recorded or copied on the per-frame path.
+  bool record_metrics = false;
+  bool frame_feed = false;
 };
 
 class Server {
@@ -72,6 +79,9 @@ class Server {
   level::LevelStore& levels() { return *store_; }
   const PlacementStats& placement_stats() const { return placement_->stats(); }
   const LevelStats& level_stats() const { return level_service_->stats(); }
+  // Null unless ServerOptions::record_metrics / frame_feed.
+  const ServiceMetrics* metrics() const { return metrics_.get(); }
+  FrameFeed* feed() const { return feed_.get(); }
 
  private:
   Server() = default;
@@ -80,6 +90,8 @@ class Server {
   std::unique_ptr<WorkerPool> pool_;
   std::unique_ptr<LevelService> level_service_;
   std::unique_ptr<PlacementService> placement_;
+  std::unique_ptr<ServiceMetrics> metrics_;
+  std::unique_ptr<FrameFeed> feed_;
   std::shared_ptr<TokenAuth> auth_;  // null when no token file is given
   std::unique_ptr<grpc::Server> server_;
   std::string address_;

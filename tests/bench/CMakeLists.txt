@@ -39,8 +39,8 @@ footfall_warnings(footfall-bench)
 target_compile_definitions(footfall-bench PRIVATE FOOTFALL_DATA_DIR="${FOOTFALL_DATA_DIR}")
 target_include_directories(footfall-bench SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(footfall-bench PRIVATE footfall_bench_support footfall_bench_echo
-                      footfall::service CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
-                      ${BULLET_LIBRARIES})
+                      footfall::service footfall::observe CLI11::CLI11 fmt::fmt
+                      nlohmann_json::nlohmann_json ${BULLET_LIBRARIES})
 add_test(NAME bench.footfall_bench_quick
          COMMAND footfall-bench --quick --json ${CMAKE_CURRENT_BINARY_DIR}/bench_quick.json)
 set_tests_properties(bench.footfall_bench_quick PROPERTIES LABELS bench TIMEOUT 300)

@@ -13,12 +13,17 @@
 //   machine         CPU, cores, library versions
 // Rates are medians of repeated passes; latencies are percentiles of every round trip. The
 // process exits 1 when any frame was not answered cleanly (the smoke test relies on it).
+#include <arpa/inet.h>
 #include <fmt/format.h>
 #include <google/protobuf/arena.h>
 #include <grpcpp/grpcpp.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -39,6 +44,8 @@
 #include "server/level/embree_device.h"
 #include "server/level/level.h"
 #include "server/level/level_file.h"
+#include "server/observe/metrics_endpoint.h"
+#include "server/observe/viewer_server.h"
 #include "server/service/frame_solver.h"
 #include "server/service/proto_convert.h"
 #include "server/service/server.h"
@@ -611,6 +618,202 @@ NetworkFigures MeasureNetwork(const Workload& w, const Options& options) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Observability cost: the same streams against servers that differ only in what they observe.
+// off: nothing recorded; metrics: ServiceMetrics, the gRPC interceptor and a /metrics endpoint
+// scraped every second; viewer: the FrameFeed and the viewer's HTTP server, nobody watching;
+// viewer+browser: the same with an event-stream reader (what the page's EventSource does)
+// watching the measured stream. Interleaved rounds; per round, p50 of each configuration over
+// off's p50; the medians of those ratios are the figures.
+
+struct ObserveFigures {
+  struct Config {
+    std::string name;
+    LatencySummary one, batch;                    // one character; kObserveBatch characters, packed
+    double one_over_off = 1, batch_over_off = 1;  // medians over rounds of p50 / off's p50
+  };
+  std::vector<Config> configs;
+  uint64_t scrapes = 0, viewer_events_bytes = 0;
+};
+
+constexpr size_t kObserveBatch = 1000;
+
+// Reads an HTTP response (an event stream) from a socket and throws it away until `stop`.
+class EventReader {
+ public:
+  EventReader(int port, const std::string& path) {
+    fd_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(static_cast<uint16_t>(port));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (connect(fd_, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0) return;
+    const std::string request = "GET " + path + " HTTP/1.1\r\nHost: bench\r\n\r\n";
+    if (send(fd_, request.data(), request.size(), MSG_NOSIGNAL) < 0) return;
+    thread_ = std::thread([this] {
+      char buffer[65536];
+      while (!stop_.load()) {
+        const ssize_t n = recv(fd_, buffer, sizeof(buffer), 0);
+        if (n <= 0) break;
+        bytes_.fetch_add(static_cast<uint64_t>(n));
+      }
+    });
+  }
+  ~EventReader() {
+    stop_.store(true);
+    shutdown(fd_, SHUT_RDWR);
+    if (thread_.joinable()) thread_.join();
+    close(fd_);
+  }
+  uint64_t bytes() const { return bytes_.load(); }
+
+ private:
+  int fd_ = -1;
+  std::atomic<bool> stop_{false};
+  std::atomic<uint64_t> bytes_{0};
+  std::thread thread_;
+};
+
+ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
+  ObserveFigures out;
+  struct Target {
+    std::string name;
+    std::unique_ptr<service::Server> server;
+    std::unique_ptr<observe::MetricsEndpoint> metrics;
+    std::unique_ptr<observe::ViewerServer> viewer;
+    std::unique_ptr<CorrectionStream> one, batch;
+    std::unique_ptr<EventReader> reader;
+  };
+  std::vector<Target> targets;
+  for (const char* name : {"off", "metrics", "viewer", "viewer+browser"}) {
+    Target t;
+    t.name = name;
+    service::ServerOptions server_options;
+    server_options.listen = "127.0.0.1:0";
+    server_options.demo_level = false;
+    server_options.threads = options.server_threads;
+    server_options.record_metrics = t.name == "metrics";
+    server_options.frame_feed = t.name.rfind("viewer", 0) == 0;
+    auto started = service::Server::Start(server_options);
+    if (!started.ok() || !(*started)->levels().Commit("bench", w.mesh, {}, w.level_name).ok()) {
+      std::fprintf(stderr, "observe: server did not start\n");
+      std::exit(2);
+    }
+    t.server = std::move(*started);
+    if (server_options.record_metrics) {
+      auto metrics = observe::MetricsEndpoint::Start("127.0.0.1:0", t.server.get());
+      if (!metrics.ok()) std::exit(2);
+      t.metrics = std::move(*metrics);
+    }
+    if (server_options.frame_feed) {
+      observe::ViewerOptions viewer_options;
+      viewer_options.address = "127.0.0.1:0";
+      auto viewer = observe::ViewerServer::Start(viewer_options, t.server.get());
+      if (!viewer.ok()) {
+        std::fprintf(stderr, "observe: %s\n", viewer.status().message().c_str());
+        std::exit(2);
+      }
+      t.viewer = std::move(*viewer);
+    }
+    const auto channel = MakeChannel(t.server->address());
+    t.one = std::make_unique<CorrectionStream>(channel);
+    t.batch = std::make_unique<CorrectionStream>(channel);
+    targets.push_back(std::move(t));
+  }
+  pb::PoseFrame one;
+  one.set_level_id("bench");
+  FillFrame(std::span(w.pool).first(1), WireForm::kNested, &one);
+  ApplyBatchSettings(options, &one);
+  pb::PoseFrame batch;
+  batch.set_level_id("bench");
+  FillFrame(std::span(w.pool).first(kObserveBatch), WireForm::kPacked, &batch);
+  ApplyBatchSettings(options, &batch);
+  double rtt_us = 0;
+  uint64_t errors = 0;
+  for (Target& t : targets) {  // warm up; opens the streams (the feed sees them)
+    for (int i = 0; i < 20; ++i) errors += !t.one->RoundTrip(&one, 2, &rtt_us);
+    for (int i = 0; i < 3; ++i) errors += !t.batch->RoundTrip(&batch, 2 * kObserveBatch, &rtt_us);
+  }
+  // The browser watches both streams of its server (one reader each).
+  Target& browser = targets.back();
+  std::vector<std::unique_ptr<EventReader>> readers;
+  for (const service::FeedStreamInfo& s : browser.server->feed()->Streams()) {
+    readers.push_back(std::make_unique<EventReader>(
+        browser.viewer->port(), "/api/events?stream=" + std::to_string(s.stream_id)));
+  }
+  // Prometheus's part: a scrape a second of the metrics server.
+  std::atomic<bool> stop_scraping{false};
+  std::thread scraper([&] {
+    while (!stop_scraping.load()) {
+      const std::string text = targets[1].metrics->Render();
+      out.scrapes += text.empty() ? 0 : 1;
+      for (int i = 0; i < 100 && !stop_scraping.load(); ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    }
+  });
+
+  const int rounds = options.quick ? 2 : 15;
+  const int per_round_one = options.quick ? 50 : 400;
+  const int per_round_batch = options.quick ? 4 : 40;
+  std::vector<std::vector<double>> one_all(targets.size()), batch_all(targets.size());
+  std::vector<std::vector<double>> one_ratio(targets.size()), batch_ratio(targets.size());
+  for (int round = 0; round < rounds; ++round) {
+    std::vector<double> one_p50(targets.size()), batch_p50(targets.size());
+    for (size_t k = 0; k < targets.size(); ++k) {
+      // Alternate the order so that no configuration always runs first.
+      const size_t i = round % 2 == 0 ? k : targets.size() - 1 - k;
+      std::vector<double> o, b;
+      for (int n = 0; n < per_round_one; ++n) {
+        if (targets[i].one->RoundTrip(&one, 2, &rtt_us))
+          o.push_back(rtt_us);
+        else
+          ++errors;
+      }
+      for (int n = 0; n < per_round_batch; ++n) {
+        if (targets[i].batch->RoundTrip(&batch, 2 * kObserveBatch, &rtt_us)) {
+          b.push_back(rtt_us);
+        } else {
+          ++errors;
+        }
+      }
+      one_p50[i] = Summarize(o).p50_us;
+      batch_p50[i] = Summarize(b).p50_us;
+      one_all[i].insert(one_all[i].end(), o.begin(), o.end());
+      batch_all[i].insert(batch_all[i].end(), b.begin(), b.end());
+    }
+    for (size_t i = 0; i < targets.size(); ++i) {
+      one_ratio[i].push_back(one_p50[i] / std::max(one_p50[0], 1e-9));
+      batch_ratio[i].push_back(batch_p50[i] / std::max(batch_p50[0], 1e-9));
+    }
+  }
+  stop_scraping.store(true);
+  scraper.join();
+  for (const auto& r : readers) out.viewer_events_bytes += r->bytes();
+  readers.clear();
+  for (size_t i = 0; i < targets.size(); ++i) {
+    ObserveFigures::Config c;
+    c.name = targets[i].name;
+    c.one = Summarize(one_all[i]);
+    c.batch = Summarize(batch_all[i]);
+    c.one_over_off = Median(one_ratio[i]);
+    c.batch_over_off = Median(batch_ratio[i]);
+    std::fprintf(stderr, "  %-15s one p50 %.0f us (x%.3f), %zu packed p50 %.0f us (x%.3f)\n",
+                 c.name.c_str(), c.one.p50_us, c.one_over_off, kObserveBatch, c.batch.p50_us,
+                 c.batch_over_off);
+    out.configs.push_back(c);
+  }
+  for (Target& t : targets) {
+    errors += !t.one->Close().ok();
+    errors += !t.batch->Close().ok();
+    t.viewer.reset();
+    t.metrics.reset();
+    t.server->Shutdown();
+  }
+  if (errors > 0) std::fprintf(stderr, "observe: %llu errors\n", (unsigned long long)errors);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Codec: every (de)serialization step of one round trip, in-process, per foot.
 
 struct CodecFigures {
@@ -837,6 +1040,11 @@ int Run(const Options& options) {
     network = MeasureNetwork(w, options);
   }
   std::vector<BuildFigures> builds;
+  ObserveFigures observe_figures;
+  if (options.Runs("observe")) {
+    std::fprintf(stderr, "observe (metrics and viewer cost) ...\n");
+    observe_figures = MeasureObserve(w, options);
+  }
   if (options.Runs("build")) {
     std::fprintf(stderr, "level build ...\n");
     level::EmbreeDevice device;
@@ -990,6 +1198,13 @@ int Run(const Options& options) {
   }
   fmt::print("  Embree >= 3x Bullet per ray: {:.1f}x  {}\n", rays.embree1_over_bullet,
              Verdict(rays.embree1_over_bullet >= 3));
+  for (const ObserveFigures::Config& c : observe_figures.configs) {
+    if (c.name == "off") continue;
+    const double limit = c.name == "metrics" ? 1.02 : c.name == "viewer" ? 1.02 : 1.05;
+    fmt::print("  {} p50 <= {:.2f}x off: one character {:.3f}x, {} characters {:.3f}x  {}\n",
+               c.name, limit, c.one_over_off, kObserveBatch, c.batch_over_off,
+               Verdict(c.one_over_off <= limit && c.batch_over_off <= limit));
+  }
   fmt::print("\nerrors: {}\n", network.errors);
 
   // ---- JSON
@@ -1107,6 +1322,17 @@ int Run(const Options& options) {
           {{"probes", p.probes}, {"inline_us", p.inline_us}, {"worker_pool_us", p.pool_us}});
     }
     details["errors"] = network.errors;
+    details["observe"] = {{"batch_characters", kObserveBatch},
+                          {"scrapes", observe_figures.scrapes},
+                          {"viewer_event_bytes", observe_figures.viewer_events_bytes},
+                          {"configs", Json::array()}};
+    for (const ObserveFigures::Config& c : observe_figures.configs) {
+      details["observe"]["configs"].push_back({{"name", c.name},
+                                               {"one_character_rtt_us", Rtt(c.one)},
+                                               {"batch_rtt_us", Rtt(c.batch)},
+                                               {"one_character_over_off_p50", c.one_over_off},
+                                               {"batch_over_off_p50", c.batch_over_off}});
+    }
     j["details"] = details;
     std::ofstream(options.json_path) << j.dump(2) << "\n";
   }
@@ -1129,7 +1355,7 @@ int main(int argc, char** argv) {
   app.add_option("--algorithm", options.algorithm, "algorithm for the stream and batch frames")
       ->check(CLI::IsMember({"ankle", "toes"}));
   app.add_option("--only", options.only, "run only these sections (for profiling)")
-      ->check(CLI::IsMember({"rays", "solver", "codec", "network", "build"}))
+      ->check(CLI::IsMember({"rays", "solver", "codec", "network", "build", "observe"}))
       ->delimiter(',');
   app.add_option("--server-threads", options.server_threads,
                  "server worker threads (0 = hardware concurrency)");

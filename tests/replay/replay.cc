@@ -333,7 +333,13 @@ core::StatusOr<ScenarioResult> RunScenarioOn(footfall::Client& client, const Rep
       footfall::CorrectionFrame answer;
       std::vector<double> rtt_ms;
       rtt_ms.reserve(n);
+      const Clock::time_point run_start = Clock::now();
       for (size_t f = 0; f < n; ++f) {
+        if (options.realtime) {
+          std::this_thread::sleep_until(
+              run_start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                              static_cast<double>(f) * clip.frame_time_s)));
+        }
         if (session) {
           FillPoseFrame(clip, result.walks, *contacts_used, f, source, &frame);
           footfall::Status status;

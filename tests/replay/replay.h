@@ -102,6 +102,9 @@ struct ReplayOptions {
   std::vector<ContactSource> sources = {ContactSource::kDerived, ContactSource::kCurve};
   std::vector<std::string> only;                  // configuration names to run; empty: all six
   std::chrono::milliseconds frame_timeout{5000};  // per Session::Correct
+  // Send each frame no earlier than its clip time after the run's first (--serve: a person
+  // watches the replay in the viewer); false: as fast as the server answers.
+  bool realtime = false;
   // Called with one line of progress ("slope10: toes+probes (derived) 3/12").
   std::function<void(const std::string&)> progress;
 };

@@ -181,6 +181,7 @@ int Main(int argc, char** argv) {
   std::string start_text = "1,0,0";
   float heading_deg = 0.0f;
   std::string server_address;
+  std::string serve_address;
   std::string server_binary;
   std::string out_dir = "replay-out";
   std::string scenario_name;
@@ -242,6 +243,9 @@ int Main(int argc, char** argv) {
   app.add_option("--server", server_address,
                  "footfall server address (host:port or unix:/path); default: start "
                  "footfall-server on 127.0.0.1:0");
+  app.add_option("--serve", serve_address,
+                 "watch the replay live: start the server with --viewer ADDR (host:port) and send "
+                 "frames in real time; open the printed address in a browser");
   app.add_option("--server-binary", server_binary,
                  "footfall-server to start (default: beside "
                  "this binary)");
@@ -403,13 +407,25 @@ int Main(int argc, char** argv) {
 
   // The server.
   std::unique_ptr<ServerProcess> server;
+  if (!serve_address.empty() && !server_address.empty()) {
+    return Fail("--serve starts its own server with the viewer: leave out --server");
+  }
   if (server_address.empty()) {
-    auto started = ServerProcess::Start(server_binary.empty() ? DefaultServerBinary()
-                                                              : fs::path(server_binary));
+    std::vector<std::string> extra;
+    if (!serve_address.empty()) extra = {"--viewer", serve_address};
+    auto started = ServerProcess::Start(
+        server_binary.empty() ? DefaultServerBinary() : fs::path(server_binary),
+        std::chrono::milliseconds(20000), extra, serve_address.empty() ? "" : "viewer on ");
     if (!started.ok()) return Fail(started.status().message());
     server = std::move(*started);
     server_address = server->address();
     std::printf("started footfall-server on %s\n", server_address.c_str());
+    if (!serve_address.empty()) {
+      options.realtime = true;
+      std::printf("viewer: open %s in a browser (the replay runs in real time)\n",
+                  server->marked().c_str());
+    }
+    std::fflush(stdout);
   }
   auto client = footfall::Client::Connect(server_address);
   if (!client.ok()) return Fail("connect " + server_address + ": " + client.status().ToString());

@@ -18,7 +18,8 @@ extern char** environ;
 namespace footfall::replay {
 
 core::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::Start(
-    const std::filesystem::path& binary, std::chrono::milliseconds timeout) {
+    const std::filesystem::path& binary, std::chrono::milliseconds timeout,
+    const std::vector<std::string>& extra_args, std::string_view then_marker) {
   if (!std::filesystem::exists(binary)) {
     return core::NotFound(
         fmt::format("server binary {} not found (build the footfall-server "
@@ -35,6 +36,7 @@ core::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::Start(
   const std::string path = binary.string();
   std::vector<std::string> args = {path,        "--listen", "127.0.0.1:0", "--no-demo",
                                    "--threads", "2",        "--log-level", "warn"};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -60,7 +62,14 @@ core::StatusOr<std::unique_ptr<ServerProcess>> ServerProcess::Start(
       const size_t end = text.find('\n', at);
       if (end != std::string::npos) {
         server->address_ = text.substr(at + kMarker.size(), end - at - kMarker.size());
-        break;
+        if (then_marker.empty()) break;
+        const size_t then = text.find(then_marker);
+        const size_t then_end = then == std::string::npos ? then : text.find('\n', then);
+        if (then_end != std::string::npos) {
+          server->marked_ =
+              text.substr(then + then_marker.size(), then_end - then - then_marker.size());
+          break;
+        }
       }
     }
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(

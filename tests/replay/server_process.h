@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "server/core/status.h"
 
@@ -17,22 +19,28 @@ namespace footfall::replay {
 
 class ServerProcess {
  public:
-  // Starts `binary` and waits (at most `timeout`) for its "listening on ADDR" line. NOT_FOUND
-  // when the binary does not exist; INTERNAL when it exits or says nothing in time.
+  // Starts `binary` (with `extra_args` after the replay's own) and waits (at most `timeout`) for
+  // its "listening on ADDR" line and, when `then_marker` is given, a line holding it as well (its
+  // rest in marked()). NOT_FOUND when the binary does not exist; INTERNAL when it exits or says
+  // nothing in time.
   static core::StatusOr<std::unique_ptr<ServerProcess>> Start(
       const std::filesystem::path& binary,
-      std::chrono::milliseconds timeout = std::chrono::milliseconds(20000));
+      std::chrono::milliseconds timeout = std::chrono::milliseconds(20000),
+      const std::vector<std::string>& extra_args = {}, std::string_view then_marker = {});
   ~ServerProcess();
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;
 
   const std::string& address() const { return address_; }
+  // The rest of the then_marker line ("" without one).
+  const std::string& marked() const { return marked_; }
 
  private:
   ServerProcess() = default;
   pid_t pid_ = -1;
   int stdout_fd_ = -1;
   std::string address_;
+  std::string marked_;
 };
 
 // footfall-server next to this executable, else in FOOTFALL_BIN_DIR (a compile definition).
