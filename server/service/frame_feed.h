@@ -74,8 +74,8 @@ struct FeedStreamInfo {
 class FrameFeed {
  public:
   static constexpr size_t kRingSize = 4;
-  static constexpr double kMaxRateHz = 60.0;      // frames copied per watched stream per second
-  static constexpr size_t kMaxCharacters = 4096;  // characters copied per frame (the first ones)
+  static constexpr double kMaxRateHz = 30.0;      // frames copied per watched stream per second
+  static constexpr size_t kMaxCharacters = 1024;  // characters copied per frame (the first ones)
 
   class Entry;
   // The stream's handle; Close when the stream ends.

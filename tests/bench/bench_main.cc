@@ -101,6 +101,7 @@ struct Options {
   std::string algorithm;          // "ankle" / "toes"; empty = the server's default
   size_t server_threads = 0;      // 0 = hardware concurrency
   std::vector<std::string> only;  // sections to run (rays, solver, network, build); empty = all
+  int observe_rounds = 15;        // interleaved rounds of the observe section
   bool Runs(const std::string& section) const {
     return only.empty() || std::find(only.begin(), only.end(), section) != only.end();
   }
@@ -630,6 +631,10 @@ struct ObserveFigures {
     std::string name;
     LatencySummary one, batch;                    // one character; kObserveBatch characters, packed
     double one_over_off = 1, batch_over_off = 1;  // medians over rounds of p50 / off's p50
+    // Process CPU time (client, server and viewer threads) per round trip, microseconds, and
+    // its medians over rounds against off's: less disturbed by neighbours than the latencies.
+    double one_cpu_us = 0, batch_cpu_us = 0;
+    double one_cpu_over_off = 1, batch_cpu_over_off = 1;
   };
   std::vector<Config> configs;
   uint64_t scrapes = 0, viewer_events_bytes = 0;
@@ -672,6 +677,27 @@ class EventReader {
   std::atomic<uint64_t> bytes_{0};
   std::thread thread_;
 };
+
+// GET `path` from 127.0.0.1:`port` over HTTP/1.0; the whole response ("" on failure).
+std::string HttpGetLoopback(int port, const std::string& path) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string response;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0) {
+    const std::string request = "GET " + path + " HTTP/1.0\r\n\r\n";
+    if (send(fd, request.data(), request.size(), MSG_NOSIGNAL) > 0) {
+      char buffer[65536];
+      for (ssize_t n; (n = recv(fd, buffer, sizeof(buffer), 0)) > 0;) {
+        response.append(buffer, static_cast<size_t>(n));
+      }
+    }
+  }
+  close(fd);
+  return response;
+}
 
 ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
   ObserveFigures out;
@@ -740,35 +766,46 @@ ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
     readers.push_back(std::make_unique<EventReader>(
         browser.viewer->port(), "/api/events?stream=" + std::to_string(s.stream_id)));
   }
-  // Prometheus's part: a scrape a second of the metrics server.
+  // Prometheus's part: an HTTP scrape of /metrics a second.
   std::atomic<bool> stop_scraping{false};
   std::thread scraper([&] {
     while (!stop_scraping.load()) {
-      const std::string text = targets[1].metrics->Render();
-      out.scrapes += text.empty() ? 0 : 1;
+      out.scrapes += HttpGetLoopback(targets[1].metrics->port(), "/metrics")
+                         .find("footfall_feet_solved_total") != std::string::npos;
       for (int i = 0; i < 100 && !stop_scraping.load(); ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
       }
     }
   });
 
-  const int rounds = options.quick ? 2 : 15;
+  const int rounds = options.quick ? 2 : options.observe_rounds;
   const int per_round_one = options.quick ? 50 : 400;
   const int per_round_batch = options.quick ? 4 : 40;
   std::vector<std::vector<double>> one_all(targets.size()), batch_all(targets.size());
   std::vector<std::vector<double>> one_ratio(targets.size()), batch_ratio(targets.size());
+  std::vector<std::vector<double>> one_cpu(targets.size()), batch_cpu(targets.size());
+  std::vector<std::vector<double>> one_cpu_ratio(targets.size()), batch_cpu_ratio(targets.size());
+  const auto process_cpu_s = [] {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  };
   for (int round = 0; round < rounds; ++round) {
     std::vector<double> one_p50(targets.size()), batch_p50(targets.size());
+    std::vector<double> one_c(targets.size()), batch_c(targets.size());
     for (size_t k = 0; k < targets.size(); ++k) {
       // Alternate the order so that no configuration always runs first.
       const size_t i = round % 2 == 0 ? k : targets.size() - 1 - k;
       std::vector<double> o, b;
+      const double cpu0 = process_cpu_s();
       for (int n = 0; n < per_round_one; ++n) {
         if (targets[i].one->RoundTrip(&one, 2, &rtt_us))
           o.push_back(rtt_us);
         else
           ++errors;
       }
+      const double cpu1 = process_cpu_s();
+      one_c[i] = (cpu1 - cpu0) * 1e6 / per_round_one;
       for (int n = 0; n < per_round_batch; ++n) {
         if (targets[i].batch->RoundTrip(&batch, 2 * kObserveBatch, &rtt_us)) {
           b.push_back(rtt_us);
@@ -776,6 +813,7 @@ ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
           ++errors;
         }
       }
+      batch_c[i] = (process_cpu_s() - cpu1) * 1e6 / per_round_batch;
       one_p50[i] = Summarize(o).p50_us;
       batch_p50[i] = Summarize(b).p50_us;
       one_all[i].insert(one_all[i].end(), o.begin(), o.end());
@@ -784,6 +822,10 @@ ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
     for (size_t i = 0; i < targets.size(); ++i) {
       one_ratio[i].push_back(one_p50[i] / std::max(one_p50[0], 1e-9));
       batch_ratio[i].push_back(batch_p50[i] / std::max(batch_p50[0], 1e-9));
+      one_cpu[i].push_back(one_c[i]);
+      batch_cpu[i].push_back(batch_c[i]);
+      one_cpu_ratio[i].push_back(one_c[i] / std::max(one_c[0], 1e-9));
+      batch_cpu_ratio[i].push_back(batch_c[i] / std::max(batch_c[0], 1e-9));
     }
   }
   stop_scraping.store(true);
@@ -797,9 +839,16 @@ ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
     c.batch = Summarize(batch_all[i]);
     c.one_over_off = Median(one_ratio[i]);
     c.batch_over_off = Median(batch_ratio[i]);
-    std::fprintf(stderr, "  %-15s one p50 %.0f us (x%.3f), %zu packed p50 %.0f us (x%.3f)\n",
-                 c.name.c_str(), c.one.p50_us, c.one_over_off, kObserveBatch, c.batch.p50_us,
-                 c.batch_over_off);
+    c.one_cpu_us = Median(one_cpu[i]);
+    c.batch_cpu_us = Median(batch_cpu[i]);
+    c.one_cpu_over_off = Median(one_cpu_ratio[i]);
+    c.batch_cpu_over_off = Median(batch_cpu_ratio[i]);
+    std::fprintf(stderr,
+                 "  %-15s one p50 %.0f us (x%.3f) cpu %.0f us (x%.3f); %zu packed p50 %.0f us "
+                 "(x%.3f) cpu %.0f us (x%.3f)\n",
+                 c.name.c_str(), c.one.p50_us, c.one_over_off, c.one_cpu_us, c.one_cpu_over_off,
+                 kObserveBatch, c.batch.p50_us, c.batch_over_off, c.batch_cpu_us,
+                 c.batch_cpu_over_off);
     out.configs.push_back(c);
   }
   for (Target& t : targets) {
@@ -1201,9 +1250,11 @@ int Run(const Options& options) {
   for (const ObserveFigures::Config& c : observe_figures.configs) {
     if (c.name == "off") continue;
     const double limit = c.name == "metrics" ? 1.02 : c.name == "viewer" ? 1.02 : 1.05;
-    fmt::print("  {} p50 <= {:.2f}x off: one character {:.3f}x, {} characters {:.3f}x  {}\n",
-               c.name, limit, c.one_over_off, kObserveBatch, c.batch_over_off,
-               Verdict(c.one_over_off <= limit && c.batch_over_off <= limit));
+    fmt::print(
+        "  {} p50 <= {:.2f}x off: one character {:.3f}x (CPU {:.3f}x), {} characters {:.3f}x "
+        "(CPU {:.3f}x)  {}\n",
+        c.name, limit, c.one_over_off, c.one_cpu_over_off, kObserveBatch, c.batch_over_off,
+        c.batch_cpu_over_off, Verdict(c.one_over_off <= limit && c.batch_over_off <= limit));
   }
   fmt::print("\nerrors: {}\n", network.errors);
 
@@ -1331,7 +1382,11 @@ int Run(const Options& options) {
                                                {"one_character_rtt_us", Rtt(c.one)},
                                                {"batch_rtt_us", Rtt(c.batch)},
                                                {"one_character_over_off_p50", c.one_over_off},
-                                               {"batch_over_off_p50", c.batch_over_off}});
+                                               {"batch_over_off_p50", c.batch_over_off},
+                                               {"one_character_cpu_us", c.one_cpu_us},
+                                               {"batch_cpu_us", c.batch_cpu_us},
+                                               {"one_character_cpu_over_off", c.one_cpu_over_off},
+                                               {"batch_cpu_over_off", c.batch_cpu_over_off}});
     }
     j["details"] = details;
     std::ofstream(options.json_path) << j.dump(2) << "\n";
@@ -1354,6 +1409,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({1, 3, 5}));
   app.add_option("--algorithm", options.algorithm, "algorithm for the stream and batch frames")
       ->check(CLI::IsMember({"ankle", "toes"}));
+  app.add_option("--observe-rounds", options.observe_rounds,
+                 "interleaved rounds of the observe section (metrics and viewer cost)")
+      ->capture_default_str();
   app.add_option("--only", options.only, "run only these sections (for profiling)")
       ->check(CLI::IsMember({"rays", "solver", "codec", "network", "build", "observe"}))
       ->delimiter(',');

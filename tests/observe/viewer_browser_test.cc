@@ -159,7 +159,7 @@ TEST(ViewerBrowserTest, ChromiumShowsTheLevelAndTheStreamsFeetWhereTheAnswersPut
   EXPECT_GE(streams.size(), 2u) << streams.dump() << crowd.Output();
 
   // The demo crowd, followed by the camera: the picture in the README.
-  browser.Evaluate("watch(2); state.follow = '3'; true");
+  browser.Evaluate("watch(2); setFollow('3'); true");
   EXPECT_TRUE(WaitInPage(&browser,
                          "window.footfallViewer.stream === 2 && "
                          "window.footfallViewer.feet.length === 48",

@@ -318,6 +318,12 @@ int Main(int argc, char** argv) {
   FootClip clip;
   if (synthetic) {
     clip = MakeSyntheticWalk(8.0);
+    if (!frames_text.empty()) {  // BEGIN:END of the generated walk too
+      const size_t end = std::min(clip.frames.size(), static_cast<size_t>(clip_options.last_frame));
+      const size_t begin = std::min(end, static_cast<size_t>(clip_options.first_frame));
+      clip.frames = std::vector(clip.frames.begin() + static_cast<std::ptrdiff_t>(begin),
+                                clip.frames.begin() + static_cast<std::ptrdiff_t>(end));
+    }
   } else {
     auto made = MakeFootClip(*bvh, fs::path(bvh_path).filename().string(), clip_options);
     if (!made.ok()) return Fail(made.status().message());

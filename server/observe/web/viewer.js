@@ -10,6 +10,7 @@ const state = {
   levelId: params.get('level'),      // null: the level of the watched stream
   levelShown: null,
   follow: params.get('follow') || '',
+  followJump: params.has('follow'),
   paused: false,
   stepOnce: false,
   events: null,
@@ -50,7 +51,8 @@ window.addEventListener('resize', () => {
 // 32 layer colours: a fixed hue walk, so a layer keeps its colour across levels.
 const layerMaterials = [];
 for (let layer = 0; layer < 32; ++layer) {
-  const color = new THREE.Color().setHSL((0.08 + layer * 0.381966) % 1, 0.35, 0.55);
+  const color = layer === 0 ? new THREE.Color(0x8c968e)
+                            : new THREE.Color().setHSL((0.08 + layer * 0.381966) % 1, 0.45, 0.58);
   layerMaterials.push(new THREE.MeshLambertMaterial({color, side: THREE.DoubleSide}));
 }
 let levelMesh = null;
@@ -207,11 +209,23 @@ function followed(frame) {
   if (!state.follow) return null;
   return frame.characters.find((c) => c[0] === state.follow) || null;
 }
+// Follows a character: the camera keeps its offset to the character (jumping close to it first).
+function setFollow(id) {
+  state.follow = id;
+  state.followJump = id !== '';
+  state.history = [];
+  document.getElementById('follow').value = id;
+}
 function followCamera(frame) {
   const c = followed(frame);
   if (!c || !controls) return;
   const target = new THREE.Vector3(c[1], c[2] + 0.5, c[3]);
-  camera.position.add(target.clone().sub(controls.target));
+  if (state.followJump) {
+    state.followJump = false;
+    camera.position.copy(target).add(new THREE.Vector3(-2.2, 1.6, 3.0));
+  } else {
+    camera.position.add(target.clone().sub(controls.target));
+  }
   controls.target.copy(target);
   controls.update();
 }
@@ -276,6 +290,10 @@ function watch(streamId) {
       applyFrame(frame);
     }
   };
+  // The server went away or restarted: EventSource reconnects by itself (every few seconds).
+  state.events.onerror = () => {
+    document.getElementById('status').textContent = `stream ${streamId}: no connection, retrying`;
+  };
   state.events.addEventListener('end', () => {
     document.getElementById('status').textContent = `stream ${streamId} ended`;
     state.events.close();
@@ -318,10 +336,7 @@ document.getElementById('level').onchange = (e) => {
   const level = state.levelId || (state.lastFrame && state.lastFrame.level);
   if (level) showLevel(level).catch(report);
 };
-document.getElementById('follow').onchange = (e) => {
-  state.follow = e.target.value;
-  state.history = [];
-};
+document.getElementById('follow').onchange = (e) => setFollow(e.target.value);
 document.getElementById('pause').onclick = () => {
   state.paused = !state.paused;
   document.getElementById('pause').textContent = state.paused ? 'play' : 'pause';
