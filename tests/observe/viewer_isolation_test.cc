@@ -8,6 +8,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -61,16 +62,17 @@ class ViewerIsolationTest : public ::testing::Test {
     return -1;
   }
 
-  // Sends kFrames frames in lockstep; `between` runs after the first answer. The answers with
-  // their timing field cleared, serialized.
+  // Sends `frames` frames of `characters` in lockstep; `between` runs after the first answer.
+  // The answers with their timing field cleared, serialized.
   template <typename Between>
-  std::vector<std::string> RunStream(Between between) {
+  std::vector<std::string> RunStream(Between between, int frames = kFrames,
+                                     int characters = kCharacters) {
     grpc::ClientContext context;
     context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
     auto stream = stub_->StreamCorrections(&context);
     std::vector<std::string> answers;
-    for (int i = 1; i <= kFrames; ++i) {
-      EXPECT_TRUE(stream->Write(StandingFrame(kCharacters, static_cast<uint64_t>(i), "demo")));
+    for (int i = 1; i <= frames; ++i) {
+      EXPECT_TRUE(stream->Write(StandingFrame(characters, static_cast<uint64_t>(i), "demo")));
       pb::CorrectionFrame answer;
       EXPECT_TRUE(stream->Read(&answer));
       EXPECT_EQ(answer.skipped_frames(), 0u);
@@ -132,7 +134,7 @@ void ReadingBrowser(const std::string& url, std::atomic<bool>* stop, std::atomic
   curl_easy_cleanup(curl);
 }
 
-TEST_F(ViewerIsolationTest, ViewersThatLeaveStallOrCrowdInLeaveTheStreamsAnswersUntouched) {
+TEST_F(ViewerIsolationTest, ViewersThatLeaveOrCrowdInLeaveTheStreamsAnswersUntouched) {
   // Stream 1: nobody watches.
   const std::vector<std::string> unwatched = RunStream([] {});
 
@@ -182,6 +184,66 @@ TEST_F(ViewerIsolationTest, ViewersThatLeaveStallOrCrowdInLeaveTheStreamsAnswers
   }
   EXPECT_TRUE(all_closed) << viewer_->event_streams() << " event streams still open";
   if (stalled_fd >= 0) close(stalled_fd);
+}
+
+// Drains `fd` until EOF or 10 s of silence; the `data:` events read, -1 when the connection was
+// still open at the end.
+int DrainEvents(int fd) {
+  timeval timeout{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
+  char buffer[65536];
+  ssize_t n = 0;
+  std::string drained;
+  while ((n = recv(fd, buffer, sizeof(buffer), 0)) > 0)
+    drained.append(buffer, static_cast<size_t>(n));
+  close(fd);
+  if (n != 0) return -1;
+  int events = 0;
+  for (size_t at = drained.find("data: "); at != std::string::npos;
+       at = drained.find("data: ", at + 1)) {
+    ++events;
+  }
+  return events;
+}
+
+TEST_F(ViewerIsolationTest, ABrowserThatNeverReadsLosesFramesNeverTheEngine) {
+  // Large frames (1,000 characters, a few hundred KB of JSON each) fill the stalled socket's
+  // buffers within a few frames; its writer then blocks and it misses frames, until the write
+  // timeout closes it.
+  constexpr int kLargeFrames = 60;
+  constexpr int kLargeCharacters = 1000;
+  const std::vector<std::string> unwatched = RunStream([] {}, kLargeFrames, kLargeCharacters);
+  int stalled_fd = -1;
+  std::atomic<bool> stop{false};
+  std::atomic<int> read_events{0};
+  std::thread reader;
+  const std::vector<std::string> watched = RunStream(
+      [&] {
+        stalled_fd = NeverReadingBrowser(viewer_->port(), 2);
+        reader = std::thread(ReadingBrowser, Url("/api/events?stream=2"), &stop, &read_events);
+        for (int i = 0; i < 500 && Watchers(2) != 2; ++i) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        EXPECT_EQ(Watchers(2), 2);
+      },
+      kLargeFrames, kLargeCharacters);
+  stop.store(true);
+  reader.join();
+  ASSERT_EQ(watched.size(), unwatched.size());
+  for (size_t i = 0; i < watched.size(); ++i) {
+    EXPECT_EQ(watched[i], unwatched[i]) << "answer " << i << " differs";
+  }
+  ASSERT_GE(stalled_fd, 0);
+  const int stalled_events = DrainEvents(stalled_fd);
+  EXPECT_GE(stalled_events, 0) << "the server never closed the stalled browser";
+  EXPECT_LT(stalled_events, read_events.load()) << "the never-reading browser never stalled";
+  EXPECT_GT(read_events.load(), 0);
+  bool all_closed = false;
+  for (int i = 0; i < 1500 && !all_closed; ++i) {
+    all_closed = viewer_->event_streams() == 0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(all_closed) << viewer_->event_streams() << " event streams still open";
 }
 
 TEST_F(ViewerIsolationTest, TheApiAnswersBadRequestsWithTheirReason) {
