@@ -69,7 +69,8 @@ void AppendVec(fmt::memory_buffer* out, const glm::vec3& v) {
 
 // Characters: [id (string), root x y z, pelvis offset x y z, first foot, foot count, error 0/1].
 // Feet: [animated x y z, target x y z, ground x y z, normal x y z, ray origin x y z, ray length,
-// weight, contact, grounded 0/1, locked 0/1]. World frame, meters.
+// weight, contact, grounded 0/1, locked 0/1, animated rotation x y z w, corrected rotation x y z
+// w]. World frame, meters.
 std::string ToJson(uint64_t stream_id, const service::FeedFrame& frame) {
   fmt::memory_buffer out;
   auto it = std::back_inserter(out);
@@ -95,8 +96,12 @@ std::string ToJson(uint64_t stream_id, const service::FeedFrame& frame) {
       AppendVec(&out, *v);
       out.push_back(',');
     }
-    fmt::format_to(it, "{:.4f},{:.3f},{:.3f},{},{}]", f.ray_length_m, f.weight, f.contact,
+    fmt::format_to(it, "{:.4f},{:.3f},{:.3f},{},{}", f.ray_length_m, f.weight, f.contact,
                    f.grounded ? 1 : 0, f.locked ? 1 : 0);
+    for (const glm::quat* q : {&f.animated_rotation, &f.target_rotation}) {
+      fmt::format_to(it, ",{:.4f},{:.4f},{:.4f},{:.4f}", q->x, q->y, q->z, q->w);
+    }
+    out.push_back(']');
   }
   fmt::format_to(it, "]}}");
   return fmt::to_string(out);

@@ -96,6 +96,8 @@ void FrameFeed::Entry::Publish(const DecodedFrame& frame, uint64_t frame_id, dou
       FeedFoot& foot = slot.feet.emplace_back();
       foot.animated_m = in.ankle_position;
       foot.target_m = o.ik_position;
+      foot.animated_rotation = in.ankle_rotation;
+      foot.target_rotation = o.ik_rotation;
       foot.ground_point_m = o.ground_point;
       foot.ground_normal = o.ground_normal;
       const glm::vec3 reference = in.toe_position.value_or(in.ankle_position);

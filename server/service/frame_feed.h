@@ -13,6 +13,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <glm/gtc/quaternion.hpp>
 #include <glm/vec3.hpp>
 #include <memory>
 #include <mutex>
@@ -28,11 +29,13 @@ struct FeedFoot {
   glm::vec3 animated_m{0.0f};      // world, meters: the animated ankle sent by the engine
   glm::vec3 target_m{0.0f};        // world, meters: the corrected ankle IK goal answered
   glm::vec3 ground_point_m{0.0f};  // world, meters: where the sole meets the ground
-  glm::vec3 ground_normal{0.0f, 1.0f, 0.0f};  // world, unit
-  glm::vec3 ray_origin_m{0.0f};               // world, meters: top of the reference ray
-  float ray_length_m = 0.0f;                  // meters, straight down from ray_origin_m
-  float weight = 0.0f;                        // [0, 1] position weight answered
-  float contact = 0.0f;                       // [0, 1] contact weight used
+  glm::vec3 ground_normal{0.0f, 1.0f, 0.0f};   // world, unit
+  glm::quat animated_rotation{1.0f, 0, 0, 0};  // world, unit: the animated ankle's
+  glm::quat target_rotation{1.0f, 0, 0, 0};    // world, unit: the corrected ankle's
+  glm::vec3 ray_origin_m{0.0f};                // world, meters: top of the reference ray
+  float ray_length_m = 0.0f;                   // meters, straight down from ray_origin_m
+  float weight = 0.0f;                         // [0, 1] position weight answered
+  float contact = 0.0f;                        // [0, 1] contact weight used
   bool grounded = false;
   bool locked = false;
 };

@@ -32,7 +32,10 @@ const scene = new THREE.Scene();
 scene.background = new THREE.Color(0x1b1d21);
 const camera = new THREE.PerspectiveCamera(50, window.innerWidth / window.innerHeight, 0.05, 5000);
 camera.position.set(6, 5, 9);
-scene.add(new THREE.HemisphereLight(0xffffff, 0x404050, 0.9));
+scene.add(new THREE.HemisphereLight(0xffffff, 0x404050, 0.8));
+const grid = new THREE.GridHelper(200, 200, 0x3a3f44, 0x30343a);  // 1 m cells at y = 0
+grid.position.y = -0.002;
+scene.add(grid);
 const sun = new THREE.DirectionalLight(0xffffff, 0.6);
 sun.position.set(5, 10, 3);
 scene.add(sun);
@@ -51,7 +54,7 @@ window.addEventListener('resize', () => {
 // 32 layer colours: a fixed hue walk, so a layer keeps its colour across levels.
 const layerMaterials = [];
 for (let layer = 0; layer < 32; ++layer) {
-  const color = layer === 0 ? new THREE.Color(0x8c968e)
+  const color = layer === 0 ? new THREE.Color(0x6f7b74)
                             : new THREE.Color().setHSL((0.08 + layer * 0.381966) % 1, 0.45, 0.58);
   layerMaterials.push(new THREE.MeshLambertMaterial({color, side: THREE.DoubleSide}));
 }
@@ -153,7 +156,6 @@ function setLines(lines, values) {
   lines.geometry.setDrawRange(0, values.length / 3);
 }
 
-const upY = new THREE.Vector3(0, 1, 0);
 function applyFrame(frame) {
   const feet = frame.feet;
   const shown = [];
@@ -164,13 +166,14 @@ function applyFrame(frame) {
     const f = feet[i];
     const animated = pooled(pools.animated, i, footGeometry, animatedMaterial);
     animated.position.set(f[0], f[1], f[2]);
+    animated.quaternion.set(f[20], f[21], f[22], f[23]);
     const grounded = f[18] === 1;
     const locked = f[19] === 1;
     const corrected = pooled(pools.corrected, i, footGeometry,
                              locked ? lockedMaterial : grounded ? correctedMaterial
                                                                 : floatingMaterial);
     corrected.position.set(f[3], f[4], f[5]);
-    corrected.quaternion.setFromUnitVectors(upY, new THREE.Vector3(f[9], f[10], f[11]));
+    corrected.quaternion.set(f[24], f[25], f[26], f[27]);
     corrected.scale.setScalar(0.6 + 0.4 * f[16]);
     shown.push([corrected.position.x, corrected.position.y, corrected.position.z]);
     rays.push(f[12], f[13], f[14], f[12], f[13] - f[15], f[14]);
@@ -222,7 +225,7 @@ function followCamera(frame) {
   const target = new THREE.Vector3(c[1], c[2] + 0.5, c[3]);
   if (state.followJump) {
     state.followJump = false;
-    camera.position.copy(target).add(new THREE.Vector3(-2.2, 1.6, 3.0));
+    camera.position.copy(target).add(new THREE.Vector3(-3.0, 2.4, 4.2));
   } else {
     camera.position.add(target.clone().sub(controls.target));
   }
