@@ -13,6 +13,10 @@ option(FOOTFALL_BUILD_TOOLS "Build benchmark, load and replay tools" ON)
 # libFuzzer targets in tests/fuzz (clang only): the whole project is then built with
 # -fsanitize=address,undefined and fuzzer coverage instrumentation, so use a build dir of its own.
 option(FOOTFALL_FUZZ "Build the libFuzzer targets (clang only; its own build dir)" OFF)
+# A sanitizer build (its own build dir, as CI's build-asan and build-tsan): "address" is ASan +
+# UBSan (undefined behaviour stops the test), "thread" is TSan. Empty: none.
+set(FOOTFALL_SANITIZE "" CACHE STRING "Sanitizers: address (ASan + UBSan), thread (TSan) or empty")
+set_property(CACHE FOOTFALL_SANITIZE PROPERTY STRINGS "" address thread)
 set(FOOTFALL_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
     CACHE PATH "Real levels and motion capture used by tests (absent: those tests are skipped)")
 
@@ -50,6 +54,21 @@ if(FOOTFALL_FUZZ)
   add_link_options(-fsanitize=address,undefined)
   add_library(footfall_fuzz_tinygltf STATIC tests/fuzz/tinygltf_impl.cc)
   target_link_libraries(footfall_fuzz_tinygltf PUBLIC nlohmann_json::nlohmann_json)
+endif()
+
+if(FOOTFALL_SANITIZE STREQUAL "address")
+  set(FOOTFALL_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+elseif(FOOTFALL_SANITIZE STREQUAL "thread")
+  set(FOOTFALL_SANITIZE_FLAGS -fsanitize=thread)
+elseif(NOT FOOTFALL_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "FOOTFALL_SANITIZE must be address, thread or empty, not ${FOOTFALL_SANITIZE}")
+endif()
+if(FOOTFALL_SANITIZE_FLAGS)
+  if(FOOTFALL_FUZZ)
+    message(FATAL_ERROR "FOOTFALL_FUZZ already builds with ASan + UBSan: leave FOOTFALL_SANITIZE empty")
+  endif()
+  add_compile_options(${FOOTFALL_SANITIZE_FLAGS} -fno-omit-frame-pointer)
+  add_link_options(${FOOTFALL_SANITIZE_FLAGS})
 endif()
 
 # Our own code: warnings as errors. Generated code is compiled without -Werror.

@@ -9,6 +9,12 @@
 # stops that target's run and is saved as build-fuzz/tests/fuzz/artifacts/<target>/crash-<sha1>
 # (or leak-, timeout-, oom-); the script then goes on with the next target and exits 1 at the end.
 # Reproduce one: build-fuzz/bin/footfall-fuzz-<target> build-fuzz/tests/fuzz/artifacts/<target>/crash-...
+#   FUZZ_CPU=1 scripts/fuzz.sh 1800    SECONDS of CPU (user + system) instead of wall time: the
+#                                      fuzzer is interrupted (SIGINT, final stats kept) when it has
+#                                      used them; for runs under `nice -n 19` on a shared machine
+#   FUZZ_CORPUS_DIR=/work/fuzz-corpus  grow the corpus in DIR/<target>/ instead (outside the build
+#                                      dir: survives its removal)
+# Each target's line "fuzz.sh: <target> used N CPU s" says what it got.
 set -euo pipefail
 
 seconds="${1:-1800}"
@@ -17,6 +23,21 @@ build="${FUZZ_BUILD_DIR:-$root/build-fuzz}"
 read -r -a targets <<<"${FUZZ_TARGETS:-obj gltf upload pose_frame}"
 jobs="${FUZZ_JOBS:-1}"
 data_dir="${FOOTFALL_DATA_DIR:-$root/../shared/data}"
+corpus_root="${FUZZ_CORPUS_DIR:-$build/tests/fuzz/corpus}"
+cpu_budget="${FUZZ_CPU:-0}"
+ticks="$(getconf CLK_TCK)"
+if [[ "$cpu_budget" == 1 ]] && ((jobs > 1)); then
+  echo "fuzz.sh: FUZZ_CPU=1 counts one fuzzer process: leave FUZZ_JOBS at 1" >&2
+  exit 2
+fi
+
+# CPU seconds (user + system, all threads) process $1 has used, or nothing once it is gone.
+cpu_seconds() {
+  local stat fields
+  stat="$(cat "/proc/$1/stat" 2>/dev/null)" || return 0
+  read -r -a fields <<<"${stat##*) }"  # fields from the 3rd (state) on: utime is the 14th
+  echo $(((fields[11] + fields[12]) / ticks))
+}
 
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DFOOTFALL_FUZZ=ON \
   -DFOOTFALL_BUILD_TESTS=OFF -DFOOTFALL_BUILD_TOOLS=OFF -DFOOTFALL_DATA_DIR="$data_dir" >/dev/null
@@ -24,7 +45,7 @@ cmake --build "$build" -j "${FUZZ_BUILD_JOBS:-2}" --target "${targets[@]/#/footf
 
 failed=()
 for t in "${targets[@]}"; do
-  corpora=("$build/tests/fuzz/corpus/$t" "$root/tests/fuzz/corpus/$t")
+  corpora=("$corpus_root/$t" "$root/tests/fuzz/corpus/$t")
   if [[ -d "$build/tests/fuzz/data_seeds/$t" ]]; then corpora+=("$build/tests/fuzz/data_seeds/$t"); fi
   artifacts="$build/tests/fuzz/artifacts/$t"
   mkdir -p "${corpora[0]}" "$artifacts"
@@ -33,9 +54,24 @@ for t in "${targets[@]}"; do
   echo "fuzz.sh: $t for ${seconds}s (log: $artifacts/fuzz.log)"
   stamp="$(mktemp)"
   rc=0
-  "$build/bin/footfall-fuzz-$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-    -print_final_stats=1 -artifact_prefix="$artifacts/" "${fork[@]}" "${corpora[@]}" \
-    >"$artifacts/fuzz.log" 2>&1 || rc=$?
+  wall="$seconds"
+  if [[ "$cpu_budget" == 1 ]]; then wall=0; fi  # no wall limit: the CPU watch below ends it
+  "$build/bin/footfall-fuzz-$t" -max_total_time="$wall" -timeout=10 -rss_limit_mb=2048 \
+    -print_final_stats=1 -interrupted_exit_code=0 -artifact_prefix="$artifacts/" "${fork[@]}" \
+    "${corpora[@]}" >"$artifacts/fuzz.log" 2>&1 &
+  pid=$!
+  used=0
+  while kill -0 "$pid" 2>/dev/null; do
+    now="$(cpu_seconds "$pid")"
+    if [[ -n "$now" ]]; then used="$now"; fi
+    if [[ "$cpu_budget" == 1 ]] && ((used >= seconds)); then
+      kill -INT "$pid"
+      break
+    fi
+    sleep 5
+  done
+  wait "$pid" || rc=$?
+  echo "fuzz.sh: $t used ${used} CPU s"
   found="$(find "$artifacts" -maxdepth 1 -type f ! -name fuzz.log -newer "$stamp" -printf '  %f\n')"
   rm -f "$stamp"
   if ((rc != 0)) || [[ -n "$found" ]]; then

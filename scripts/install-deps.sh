@@ -3,6 +3,7 @@
 # Idempotent: packages already present are left alone. Run as root (or with sudo).
 #   scripts/install-deps.sh            build + test dependencies (the default)
 #   scripts/install-deps.sh --runtime  only the shared libraries the server binary needs
+#   scripts/install-deps.sh --image    the tools of docker/check-image.sh (not needed to build)
 set -euo pipefail
 
 build_packages=(
@@ -21,8 +22,12 @@ runtime_packages=(
   libssl3
 )
 
+# docker/check-image.sh: builds the Dockerfile with podman on a debootstrapped debian:12 base.
+image_packages=(podman debootstrap git python3)
+
 packages=("${build_packages[@]}")
 if [[ "${1:-}" == "--runtime" ]]; then packages=("${runtime_packages[@]}"); fi
+if [[ "${1:-}" == "--image" ]]; then packages=("${image_packages[@]}"); fi
 
 sudo_cmd=()
 if [[ "$(id -u)" != 0 ]]; then sudo_cmd=(sudo); fi

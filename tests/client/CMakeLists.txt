@@ -36,5 +36,9 @@ add_test(NAME footfall_client_find_package
           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/find_package_smoke
           -DGENERATOR=${CMAKE_GENERATOR}
+          # The consumer is built by the same compilers and, in a sanitizer build, with the same
+          # sanitizers: an ASan-built library needs the ASan runtime in the program that links it.
+          -DC_COMPILER=${CMAKE_C_COMPILER} -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+          "-DSANITIZE_FLAGS=${FOOTFALL_SANITIZE_FLAGS}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/find_package_smoke.cmake)
 set_tests_properties(footfall_client_find_package PROPERTIES LABELS client TIMEOUT 120)

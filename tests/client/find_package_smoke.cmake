@@ -38,8 +38,20 @@ if(NOT EXISTS "${prefix}/lib/cmake/footfall/footfallConfig.cmake" AND
   endif()
 endif()
 
+# Optional: C_COMPILER, CXX_COMPILER (the build's) and SANITIZE_FLAGS (a ;-list, FOOTFALL_SANITIZE's).
+set(consumer_args "-DCMAKE_PREFIX_PATH=${prefix}" -DCMAKE_BUILD_TYPE=Release)
+foreach(lang C CXX)
+  if(${lang}_COMPILER)
+    list(APPEND consumer_args "-DCMAKE_${lang}_COMPILER=${${lang}_COMPILER}")
+  endif()
+endforeach()
+if(SANITIZE_FLAGS)
+  list(JOIN SANITIZE_FLAGS " " flags)
+  list(APPEND consumer_args "-DCMAKE_C_FLAGS=${flags}" "-DCMAKE_CXX_FLAGS=${flags}"
+       "-DCMAKE_EXE_LINKER_FLAGS=${flags}")
+endif()
 run("configure consumer" ${CMAKE_COMMAND} -S "${SOURCE_DIR}" -B "${WORK_DIR}/build" -G "${GENERATOR}"
-    "-DCMAKE_PREFIX_PATH=${prefix}" -DCMAKE_BUILD_TYPE=Release)
+    ${consumer_args})
 run("build consumer" ${CMAKE_COMMAND} --build "${WORK_DIR}/build")
 run("run consumer" "${WORK_DIR}/build/consumer")
 if(NOT last_output MATCHES "consumer: ok")
