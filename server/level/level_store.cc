@@ -58,7 +58,9 @@ core::StatusOr<LevelInfo> LevelStore::Commit(const std::string& level_id, const 
     return core::ResourceExhausted(source_name + ": " + std::to_string(max_levels_) +
                                    " levels are loaded, the limit; unload one first");
   }
-  const uint64_t version = last_version_[level_id] + 1;
+  const auto remembered = last_version_.find(level_id);
+  const uint64_t version =
+      (remembered != last_version_.end() ? remembered->second : version_floor_) + 1;
   core::StatusOr<std::shared_ptr<const Level>> built = Level::Build(
       device_, mesh, AssignLayers(mesh, rules), level_id, version, source_name, parse_ms);
   if (!built.ok()) return built.status();
@@ -92,8 +94,29 @@ core::StatusOr<LevelInfo> LevelStore::Commit(const std::string& level_id, const 
     levels_[level_id].swap(level);  // `level` now holds the previous version, if any
   }
   last_version_[level_id] = version;
+  ForgetUnloaded();
   level.reset();  // outside the map lock: freeing a large scene takes a while
   return info;
+}
+
+void LevelStore::ForgetUnloaded() {
+  if (last_version_.size() <= 2 * max_levels_ + 16) return;
+  // Only commits add levels and they hold commit_mutex_; an Unload meanwhile only makes an id
+  // forgettable a commit later.
+  std::shared_lock lock(map_mutex_);
+  for (auto it = last_version_.begin(); it != last_version_.end();) {
+    if (levels_.contains(it->first)) {
+      ++it;
+    } else {
+      version_floor_ = std::max(version_floor_, it->second);
+      it = last_version_.erase(it);
+    }
+  }
+}
+
+size_t LevelStore::remembered_ids() const {
+  std::lock_guard lock(commit_mutex_);
+  return last_version_.size();
 }
 
 bool LevelStore::Unload(std::string_view level_id) {

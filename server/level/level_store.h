@@ -31,7 +31,8 @@ class LevelStore {
   std::shared_ptr<const Level> Get(std::string_view level_id) const;
 
   // Builds `mesh` with `rules` and makes it the level `level_id` (version = previous + 1, or 1;
-  // versions keep counting across an Unload). On error nothing changes: the previous version,
+  // versions keep counting across an Unload: an id is never served the same version twice, see
+  // remembered_ids). On error nothing changes: the previous version,
   // if any, stays served. Builds are serialized; Get, List and Unload never wait for one.
   // Errors: INVALID_ARGUMENT for an empty id, a rule or explicit group layer above 31, or a mesh
   // Level::Build refuses (the message names `source_name`); RESOURCE_EXHAUSTED when `level_id` is
@@ -53,6 +54,13 @@ class LevelStore {
   // Every loaded level, sorted by id.
   std::vector<LevelInfo> List() const;
 
+  // Ids whose last version is remembered: every loaded one, and unloaded ones until more than
+  // 2 * max_levels + 16 are remembered; then the unloaded ones are forgotten (so a client that
+  // loads and unloads ever new ids does not grow the store without end), and every id without a
+  // remembered version (new, or forgotten) starts counting above the highest version any
+  // forgotten id reached instead of at 1. Versions never repeat for an id either way.
+  size_t remembered_ids() const;
+
  private:
   // Lets `levels_` be searched with a string_view without building a std::string.
   struct StringHash {
@@ -63,11 +71,16 @@ class LevelStore {
   const EmbreeDevice& device_;
   size_t max_levels_;
   uint64_t max_total_bytes_;
-  std::mutex commit_mutex_;  // serializes builds and version assignment; guards last_version_
+  // Forgets unloaded ids' versions when too many are remembered (commit_mutex_ held).
+  void ForgetUnloaded();
+
+  mutable std::mutex commit_mutex_;      // serializes builds and version assignment; guards
+                                         // last_version_ and version_floor_
   mutable std::shared_mutex map_mutex_;  // guards levels_; held only to look up or swap
   std::unordered_map<std::string, std::shared_ptr<const Level>, StringHash, std::equal_to<>>
       levels_;
-  std::unordered_map<std::string, uint64_t> last_version_;  // survives Unload
+  std::unordered_map<std::string, uint64_t> last_version_;  // survives Unload (for a while)
+  uint64_t version_floor_ = 0;  // highest version of a forgotten id: where new ids count from
 };
 
 }  // namespace footfall::level

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 #include <string>
 #include <thread>
@@ -132,6 +133,37 @@ TEST(LevelStoreTest, ANewLevelBeyondTheLimitIsResourceExhaustedButReplacingStill
   EXPECT_TRUE(store.Commit("b", Plane(1.0f), {}, "b.obj").ok());
   ASSERT_TRUE(store.Unload("a"));
   EXPECT_TRUE(store.Commit("c", Plane(0.0f), {}, "c.obj").ok());
+}
+
+// A client that loads and unloads ever new ids must not grow the store without end (each id's
+// last version was kept forever), and forgetting must not let an id see a version twice.
+TEST(LevelStoreTest, UnloadedIdsAreForgottenBeyondABoundAndNoIdEverSeesAVersionTwice) {
+  constexpr size_t kMaxLevels = 2;
+  constexpr size_t kBound = 2 * kMaxLevels + 16;  // LevelStore::remembered_ids
+  LevelStore store(Device(), kMaxLevels);
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(store.Commit("kept", Plane(0.0f), {}, "kept.obj").ok());
+  std::map<std::string, uint64_t> highest;  // every version each id was served
+  for (int round = 0; round < 3; ++round) {
+    for (int i = 0; i < 40; ++i) {
+      const std::string id = "churn-" + std::to_string(i);
+      auto info = store.Commit(id, Plane(0.0f), {}, id + ".obj");
+      ASSERT_TRUE(info.ok()) << info.status().message();
+      if (auto seen = highest.find(id); seen != highest.end()) {
+        EXPECT_GT(info->version, seen->second) << id << " was served a version again";
+      }
+      highest[id] = info->version;
+      ASSERT_TRUE(store.Unload(id));
+      EXPECT_LE(store.remembered_ids(), kBound);
+    }
+  }
+  // 120 ids came and went, yet only the bound's worth is remembered; the loaded level was never
+  // forgotten and keeps counting 4, 5.
+  EXPECT_LE(store.remembered_ids(), kBound);
+  auto kept = store.Commit("kept", Plane(1.0f), {}, "kept.obj");
+  ASSERT_TRUE(kept.ok());
+  EXPECT_EQ(kept->version, 4u);
+  EXPECT_EQ(store.Get("kept")->info().version, 4u);
+  EXPECT_EQ(store.List().size(), 1u);  // only "kept" is loaded
 }
 
 TEST(LevelStoreTest,
