@@ -13,6 +13,10 @@
 // server_time_us, errors, and a progress line every second.
 // --reload-every S re-uploads the level every S seconds while the load runs (a new version each
 // time; answers report the version they were solved on).
+// --silent-streams K adds K more streams (a connection each) that send frames of the same size at
+// --silent-rate-hz and never read an answer (SilentStream: hung or hostile clients); they start
+// --silent-lead-s before the measured streams, so that their windows are full by then. The
+// report's latencies are the measured (reading) streams' only.
 // Bounded: at most --max-frames frames in all, and W + D + the drain time.
 // Exit code: 0; 1 when there were errors (or, with --strict, any frame not answered); 2 on setup
 // failure.
@@ -69,6 +73,9 @@ struct Options {
   std::string algorithm;
   uint64_t max_frames = 10'000'000;
   double drain_s = 5.0;
+  size_t silent_streams = 0;
+  double silent_rate_hz = 10.0;
+  double silent_lead_s = 5.0;
   bool strict = false;
   bool quiet = false;
   std::string json_path;
@@ -116,6 +123,10 @@ int Run(const Options& options) {
   }
   if (options.echo && (!options.spawn || options.reload_every_s > 0)) {
     std::fprintf(stderr, "--echo runs with --spawn and without --reload-every\n");
+    return 2;
+  }
+  if (options.echo && options.silent_streams > 0) {
+    std::fprintf(stderr, "--silent-streams goes to a footfall server, not with --echo\n");
     return 2;
   }
   if (options.no_upload && options.reload_every_s > 0) {
@@ -186,6 +197,7 @@ int Run(const Options& options) {
   std::vector<std::unique_ptr<pb::FootPlacementService::Stub>> stubs;
   std::vector<std::unique_ptr<bench::Echo::Stub>> echo_stubs;
   std::vector<std::unique_ptr<Driver>> streams;
+  std::vector<std::unique_ptr<pb::FootPlacementService::Stub>> silent_stubs_keep;
   size_t request_bytes = 0;
   const size_t connections =
       options.connections == 0 ? options.streams : std::min(options.connections, options.streams);
@@ -216,6 +228,46 @@ int Run(const Options& options) {
           stubs.back().get(), std::move(frame), options.characters * 2, options.rate_hz));
     }
   }
+  // The silent streams: a connection each, the same frames, never reading.
+  std::vector<std::shared_ptr<grpc::Channel>> silent_channels;
+  std::vector<std::unique_ptr<SilentStream>> silent;
+  for (size_t i = 0; i < options.silent_streams; ++i) {
+    grpc::ChannelArguments args;
+    args.SetMaxSendMessageSize(64 << 20);
+    args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+    silent_channels.push_back(
+        grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
+    pb::PoseFrame frame;
+    frame.set_level_id(options.level_id);
+    bench::FillFrame(bench::Cycle(pool, options.characters, i * options.characters), form, &frame);
+    silent_stubs_keep.push_back(pb::FootPlacementService::NewStub(silent_channels.back()));
+    silent.push_back(std::make_unique<SilentStream>(silent_stubs_keep.back().get(),
+                                                    std::move(frame), options.silent_rate_hz));
+  }
+  for (auto& s : silent) s->Start();
+  std::atomic<bool> silent_sending{true};
+  std::thread silent_sender;
+  if (!silent.empty()) {
+    silent_sender = std::thread([&] {
+      const auto period = std::chrono::duration<double>(1.0 / options.silent_rate_hz);
+      const Clock::time_point s0 = Clock::now();
+      for (uint64_t frame_id = 1; silent_sending.load(); ++frame_id) {
+        for (size_t i = 0; i < silent.size() && silent_sending.load(); ++i) {
+          const double offset = static_cast<double>(i) / static_cast<double>(silent.size());
+          std::this_thread::sleep_until(s0 +
+                                        std::chrono::duration_cast<Clock::duration>(
+                                            period * (static_cast<double>(frame_id - 1) + offset)));
+          silent[i]->Send(frame_id);
+        }
+      }
+    });
+    std::fprintf(stderr,
+                 "footfall-load: %zu silent streams (never reading) at %.1f Hz, %.1f s before "
+                 "the measured ones\n",
+                 silent.size(), options.silent_rate_hz, options.silent_lead_s);
+    std::this_thread::sleep_for(std::chrono::duration<double>(options.silent_lead_s));
+  }
+
   for (auto& s : streams) s->Start();
   for (auto& c : channels)
     c->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10));
@@ -383,6 +435,21 @@ int Run(const Options& options) {
     }
   }
   const double elapsed_s = std::chrono::duration<double>(sending_done - t0).count();
+  silent_sending.store(false);
+  if (silent_sender.joinable()) silent_sender.join();
+  SilentStream::Totals silent_totals;
+  size_t silent_held_streams = 0, silent_unended = 0;
+  for (auto& s : silent) {
+    const SilentStream::Totals t = s->totals();
+    silent_totals.sent += t.sent;
+    silent_totals.held += t.held;
+    silent_totals.failed += t.failed;
+    silent_held_streams += t.held > 0;
+    if (!s->Stop(Clock::now() + std::chrono::seconds(5))) {
+      ++silent_unended;
+      s.release();  // still gRPC's; the process exits
+    }
+  }
   progress_running.store(false);
   progress.join();
   if (reloader.joinable()) reloader.join();
@@ -435,6 +502,13 @@ int Run(const Options& options) {
       errors, stream_errors, totals.frame_errors, totals.character_errors, totals.wrong_feet,
       totals.unmatched, totals.write_failures, totals.queue_overflow, reload_errors);
   for (const std::string& m : stream_messages) fmt::print("    stream: {}\n", m);
+  if (!silent.empty()) {
+    fmt::print(
+        "  silent streams (never read): {} at {} Hz: frames sent {}, held back {} (the write "
+        "before them still in flight; in {} of the streams), write failures {}, not ended {}\n",
+        silent.size(), options.silent_rate_hz, silent_totals.sent, silent_totals.held,
+        silent_held_streams, silent_totals.failed, silent_unended);
+  }
   if (options.reload_every_s > 0) {
     const bench::LatencySummary r =
         bench::Summarize(std::vector<double>(reload_ms.begin(), reload_ms.end()));
@@ -459,7 +533,13 @@ int Run(const Options& options) {
                    {"level", mesh_name},
                    {"triangles", info.triangle_count()},
                    {"request_bytes", request_bytes},
-                   {"reload_every_s", options.reload_every_s}};
+                   {"reload_every_s", options.reload_every_s},
+                   {"silent_streams", options.silent_streams},
+                   {"silent_rate_hz", options.silent_rate_hz}};
+    j["silent"] = {{"sent", silent_totals.sent},
+                   {"held", silent_totals.held},
+                   {"streams_held", silent_held_streams},
+                   {"write_failures", silent_totals.failed}};
     j["offered_frames_per_s"] = offered_hz;
     j["sent_frames_per_s"] = sent_hz;
     j["answered_frames_per_s"] = answered_hz;
@@ -546,6 +626,16 @@ int main(int argc, char** argv) {
   app.add_option("--reload-every", o.reload_every_s,
                  "re-upload the level every S seconds during the load (0 = never)")
       ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--silent-streams", o.silent_streams,
+                 "more streams (a connection each) that send frames and never read an answer")
+      ->check(CLI::Range(0, 5000));
+  app.add_option("--silent-rate-hz", o.silent_rate_hz, "frames per second per silent stream")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
+  app.add_option("--silent-lead-s", o.silent_lead_s,
+                 "seconds the silent streams send before the measured ones start")
+      ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
   app.add_option("--probes", o.probes, "probe_count for the frames (default: the server's)")
       ->check(CLI::IsMember({1, 3, 5}));
   app.add_option("--algorithm", o.algorithm, "ankle or toes (default: the server's)")

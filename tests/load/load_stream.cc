@@ -219,6 +219,53 @@ StreamTotals LoadStream<Protocol>::totals() const {
   return totals_;
 }
 
+SilentStream::SilentStream(pb::FootPlacementService::Stub* stub, pb::PoseFrame frame,
+                           double rate_hz)
+    : stub_(stub), write_(std::move(frame)), period_s_(1.0 / rate_hz) {}
+
+void SilentStream::Start() {
+  stub_->async()->StreamCorrections(&context_, this);
+  StartCall();  // and no StartRead, ever
+}
+
+void SilentStream::Send(uint64_t frame_id) {
+  {
+    std::lock_guard lock(mutex_);
+    if (done_) return;
+    if (writing_) {
+      ++totals_.held;
+      return;
+    }
+    writing_ = true;
+    ++totals_.sent;
+    PlacementProtocol::Prepare(frame_id, period_s_, &write_);
+  }
+  StartWrite(&write_);
+}
+
+void SilentStream::OnWriteDone(bool ok) {
+  std::lock_guard lock(mutex_);
+  writing_ = false;
+  if (!ok) ++totals_.failed;
+}
+
+void SilentStream::OnDone(const grpc::Status&) {
+  std::lock_guard lock(mutex_);
+  done_ = true;
+  done_cv_.notify_all();
+}
+
+bool SilentStream::Stop(Clock::time_point deadline) {
+  context_.TryCancel();
+  std::unique_lock lock(mutex_);
+  return done_cv_.wait_until(lock, deadline, [this] { return done_; });
+}
+
+SilentStream::Totals SilentStream::totals() const {
+  std::lock_guard lock(mutex_);
+  return totals_;
+}
+
 template class LoadStream<PlacementProtocol>;
 template class LoadStream<EchoProtocol>;
 

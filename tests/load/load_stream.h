@@ -162,6 +162,43 @@ class LoadStream final
   std::vector<float> latency_us_, server_us_, send_lag_us_, warmup_latency_us_;
 };
 
+// A StreamCorrections stream whose client never reads an answer (a hung or hostile engine
+// instance; issue 11): it writes a frame when the scheduler says, at most one write in flight,
+// and never calls StartRead. Once the answers it does not read fill the stream's HTTP/2 receive
+// window, the server can write it nothing more; what that costs the server is what
+// footfall-load --silent-streams measures on the other streams. A frame due while the previous
+// write is still held (the server stopped reading it, so our send window is full too) is not
+// sent and is counted as held.
+class SilentStream final : public grpc::ClientBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
+ public:
+  struct Totals {
+    uint64_t sent = 0;    // writes started
+    uint64_t held = 0;    // frames not sent: the previous write was still in flight
+    uint64_t failed = 0;  // writes that failed (the stream ended)
+  };
+
+  SilentStream(pb::FootPlacementService::Stub* stub, pb::PoseFrame frame, double rate_hz);
+  void Start();
+  void Send(uint64_t frame_id);
+  // Cancels the stream and waits for its end until `deadline`; false when it did not end.
+  bool Stop(Clock::time_point deadline);
+  Totals totals() const;
+
+  void OnWriteDone(bool ok) override;
+  void OnDone(const grpc::Status& status) override;
+
+ private:
+  pb::FootPlacementService::Stub* stub_;
+  grpc::ClientContext context_;
+  pb::PoseFrame write_;
+  double period_s_;
+  mutable std::mutex mutex_;
+  std::condition_variable done_cv_;
+  bool writing_ = false;
+  bool done_ = false;
+  Totals totals_;
+};
+
 extern template class LoadStream<PlacementProtocol>;
 extern template class LoadStream<EchoProtocol>;
 
