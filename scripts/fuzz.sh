@@ -57,20 +57,24 @@ for t in "${targets[@]}"; do
   wall="$seconds"
   if [[ "$cpu_budget" == 1 ]]; then wall=0; fi  # no wall limit: the CPU watch below ends it
   "$build/bin/footfall-fuzz-$t" -max_total_time="$wall" -timeout=10 -rss_limit_mb=2048 \
-    -print_final_stats=1 -interrupted_exit_code=0 -artifact_prefix="$artifacts/" "${fork[@]}" \
-    "${corpora[@]}" >"$artifacts/fuzz.log" 2>&1 &
+    -print_final_stats=1 -artifact_prefix="$artifacts/" "${fork[@]}" "${corpora[@]}" \
+    >"$artifacts/fuzz.log" 2>&1 &
   pid=$!
   used=0
+  interrupted=0
   while kill -0 "$pid" 2>/dev/null; do
     now="$(cpu_seconds "$pid")"
     if [[ -n "$now" ]]; then used="$now"; fi
     if [[ "$cpu_budget" == 1 ]] && ((used >= seconds)); then
       kill -INT "$pid"
+      interrupted=1
       break
     fi
     sleep 5
   done
   wait "$pid" || rc=$?
+  # libFuzzer 14 exits 72 when interrupted (after its final stats): the budget's end, not a crash.
+  if ((interrupted == 1 && rc == 72)); then rc=0; fi
   echo "fuzz.sh: $t used ${used} CPU s"
   found="$(find "$artifacts" -maxdepth 1 -type f ! -name fuzz.log -newer "$stamp" -printf '  %f\n')"
   rm -f "$stamp"

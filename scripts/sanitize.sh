@@ -17,12 +17,15 @@ data_dir="${FOOTFALL_DATA_DIR:-$(pwd)/../shared/data}"
 cpp_labels='^(core|level|service|client|bench|replay)$'
 threaded_labels='^(service|client)$'
 
-# Build types: RelWithDebInfo, as the suite (tests see the same optimiser), -fno-omit-frame-pointer
-# for whole stacks in reports.
+# -O1 -g1 (line tables: every frame of a report has its file and line) and -DNDEBUG as the suite's
+# RelWithDebInfo: the sanitizers' usual optimisation, and less compile time and memory than
+# -O2 -g, which keeps CI well inside its time. -fno-omit-frame-pointer (FOOTFALL_SANITIZE) for
+# whole stacks.
 configure_and_build() {  # dir sanitizer [targets...]
   local dir="$1" sanitize="$2"
   shift 2
   cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFOOTFALL_SANITIZE="$sanitize" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
     -DFOOTFALL_DATA_DIR="$data_dir"
   if (($# > 0)); then
     cmake --build "$dir" -j2 --target "$@"
