@@ -17,6 +17,14 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+// The replaced operator new below allocates with malloc, so its operator delete frees with free.
+// gcc 12 inlines that delete into gtest's `delete test` under -fsanitize=address -O1 (the
+// sanitizer build) and, not looking into the replaced new, warns that free meets a pointer from
+// operator new (-Wmismatched-new-delete): the pair is matched, the warning is wrong here.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+
 void* operator new(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;

@@ -15,3 +15,10 @@ add_test(NAME bench.footfall_load_echo_smoke
          COMMAND footfall-load --spawn --echo --streams 4 --characters 10 --rate-hz 20
                  --duration-s 1 --warmup-s 0.5 --strict)
 set_tests_properties(bench.footfall_load_echo_smoke PROPERTIES LABELS bench TIMEOUT 120)
+# Streams that never read beside one that does: the mode runs, every silent stream ends when
+# cancelled, and the reading stream's answers are all well-formed (not --strict: beside the
+# silent ones a frame may be skipped, latest wins).
+add_test(NAME bench.footfall_load_silent_smoke
+         COMMAND footfall-load --spawn --streams 1 --characters 10 --rate-hz 20 --duration-s 1
+                 --warmup-s 0.2 --silent-streams 20 --silent-rate-hz 10 --silent-lead-s 0.5)
+set_tests_properties(bench.footfall_load_silent_smoke PROPERTIES LABELS bench TIMEOUT 120)

@@ -460,7 +460,8 @@ int Run(const Options& options) {
                                   : 0;
   const uint64_t errors = stream_errors + totals.frame_errors + totals.character_errors +
                           totals.wrong_feet + totals.unmatched + totals.write_failures +
-                          totals.queue_overflow + reload_errors + ground.failures();
+                          totals.queue_overflow + reload_errors + ground.failures() +
+                          silent_unended;  // a cancelled silent stream must end
   const bench::LatencySummary lat = Summary(Merge(latency));
   const bench::LatencySummary srv = Summary(Merge(server_us));
   const bench::LatencySummary lag = Summary(Merge(send_lag));
