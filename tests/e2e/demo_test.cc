@@ -1,5 +1,12 @@
 // footfall-demo, the headless engine loop, as a user runs it: beside a server it walks its crowd
 // and reports once a second; with no server it keeps running and says so.
+// gcc 12 warns -Wmaybe-uninitialized inside libstdc++'s <regex> (std::function moves in
+// _NFA::_M_insert_subexpr_*) when this file is built with -fsanitize=address -O1
+// (scripts/sanitize.sh): a false alarm in the library's code, located in its headers, so it is
+// silenced for this file, the one that uses <regex>, before those headers come in.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
