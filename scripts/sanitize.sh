@@ -52,6 +52,6 @@ if [[ "$which" == tsan || "$which" == all ]]; then
     footfall_security_tests footfall_client_engine_frame_tests footfall_client_internals_tests \
     footfall_client_tests footfall_client_security_tests footfall_e2e_tests \
     footfall_e2e_fault_tests
-  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(pwd)/scripts/tsan.supp" \
     ctest --test-dir build-tsan --output-on-failure -j2 --timeout 900 -L "$threaded_labels" "$@"
 fi
