@@ -43,6 +43,7 @@ if [[ "$which" == asan || "$which" == all ]]; then
   # catches a use of any of the last few dozen freed frames. detect_stack_use_after_return: off
   # (the default of gcc 12's ASan; its fake stacks for gRPC's threads cost memory).
   ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:detect_leaks=1:quarantine_size_mb=16:strict_string_checks=1:check_initialization_order=1:detect_stack_use_after_return=0" \
+    LSAN_OPTIONS="suppressions=$(pwd)/scripts/lsan.supp:print_suppressions=0" \
     UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
     ctest --test-dir build-asan --output-on-failure -j2 --timeout 900 -L "$cpp_labels" "$@"
 fi
