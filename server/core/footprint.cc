@@ -81,6 +81,7 @@ FootprintLayout MakeFootprintLayout(uint32_t probe_count, float heel_offset_m, f
       layout.offsets_m[2] = {ball_offset_m, 0.0f};
       layout.offsets_m[3] = {mid_foot, side_offset_m};
       layout.offsets_m[4] = {mid_foot, -side_offset_m};
+      layout.center_line_mask = 0b00111u;  // reference, heel, ball
       break;
     default:  // 1 (validated)
       layout.count = 1;
@@ -95,7 +96,8 @@ float PlaneHeightAt(const glm::vec3& point, const glm::vec3& normal, const glm::
 }
 
 SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& reference,
-                             float same_surface_tolerance_m, int reference_index) {
+                             float same_surface_tolerance_m, int reference_index,
+                             uint32_t seed_mask) {
   SupportPlane plane;
   if (hits.size() == 1) {  // one ray (the seed's algorithm): its hit is the plane
     if (!hits[0].hit) return plane;
@@ -113,19 +115,32 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
   float seed_y = -std::numeric_limits<float>::infinity();
   int steep_seed = -1;
   float steep_seed_y = -std::numeric_limits<float>::infinity();
+  glm::vec3 normal_sum(0.0f);  // of the walkable hits
+  bool masked_hit = false;     // some ray of seed_mask hit walkable ground
+  for (size_t i = 0; i < n; ++i) {
+    masked_hit = masked_hit || (hits[i].hit && hits[i].normal.y >= kMinSupportNormalY &&
+                                ((seed_mask >> i) & 1u) != 0);
+  }
   for (size_t i = 0; i < n; ++i) {
     if (!hits[i].hit) continue;
     ++plane.hit_count;
     const float y = hits[i].point.y;
     if (hits[i].normal.y >= kMinSupportNormalY) {
-      if (y > seed_y) seed_y = y, seed = static_cast<int>(i);
+      normal_sum += hits[i].normal;
+      const bool may_seed = !masked_hit || ((seed_mask >> i) & 1u) != 0;
+      if (may_seed && y > seed_y) seed_y = y, seed = static_cast<int>(i);
     } else if (y > steep_seed_y) {
       steep_seed_y = y, steep_seed = static_cast<int>(i);
     }
   }
   glm::vec3 seed_normal = kUp;
+  // Which hits lie on the seed's surface is measured along the walkable hits' mean normal, not
+  // along the seed triangle's own: on rough ground one small facet's tilt, over a foot's length,
+  // would put the other end of the sole on "another surface" (and the foot into it).
+  glm::vec3 surface_normal = kUp;
   if (seed >= 0) {
     seed_normal = hits[seed].normal;
+    surface_normal = glm::normalize(normal_sum);
   } else if (steep_seed >= 0) {
     seed = steep_seed;  // only walls were hit: rest on the highest, flat
   } else {
@@ -138,7 +153,7 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
   int first = -1, last = -1;
   for (size_t i = 0; i < n; ++i) {
     if (!hits[i].hit) continue;
-    if (std::abs(glm::dot(hits[i].point - seed_point, seed_normal)) <= tolerance) {
+    if (std::abs(glm::dot(hits[i].point - seed_point, surface_normal)) <= tolerance) {
       selected[i] = true;
       ++plane.support_count;
       if (first < 0) first = static_cast<int>(i);

@@ -40,6 +40,7 @@ struct FootprintLayout {
   uint32_t count = 1;
   bool has_reference_ray = true;
   glm::vec2 offsets_m[kMaxProbesPerFoot] = {};  // (forward, lateral) from the ankle, meters
+  uint32_t center_line_mask = ~0u;  // bit i: ray i lies on the sole's center line (no side ray)
 };
 
 // `probe_count` in {1, 3, 5} (SolverSettings::Validate). Offsets in meters, >= 0: the heel ray
@@ -60,10 +61,15 @@ struct SupportPlane {
 
 // The support rule, robust to step edges, rough ground and ledges:
 //  1. Misses (hit == false) are ignored: at a ledge the plane comes from the rays that hit.
-//  2. The seed is the highest usable hit (normal not steeper than kMinSupportNormalY).
+//  2. The seed is the highest usable hit (normal not steeper than kMinSupportNormalY) among the
+//     rays of `seed_mask` (bit i: hits[i]) when any of them hit, else among all: a step is
+//     decided along the sole's center line (reference, heel, ball); a side ray that catches the
+//     edge of a step beside the foot tilts the foot on the center line's surface, it does not
+//     lift the whole foot onto that step.
 //  3. The support set is every hit within `same_surface_tolerance_m` (clamped up to
-//     kMinSameSurfaceTolerance_m) of the seed's tangent plane, measured along the seed normal:
-//     a slope is one surface whatever its angle, a step is two.
+//     kMinSameSurfaceTolerance_m) of the seed's surface, measured along the mean normal of the
+//     walkable hits (one facet's tilt under the seed does not split rough ground in two): a
+//     slope is one surface whatever its angle, a step is two.
 //       heel on the step, toes over the floor        toes on the step, heel over the floor
 //          H  C  B                                          H  C  B
 //          |  |  |                                          |  |  |
@@ -81,7 +87,8 @@ struct SupportPlane {
 //  5. `point` is the plane's point on the vertical line through `reference` (y ignored).
 // `reference_index` is the index of the reference ray in `hits`, or -1 when there is none.
 SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& reference,
-                             float same_surface_tolerance_m, int reference_index);
+                             float same_surface_tolerance_m, int reference_index,
+                             uint32_t seed_mask = ~0u);
 
 // Least-squares plane (heights against x, z) through every usable hit, ignoring the support
 // rule: the mean incline under a footprint (on stairs, the flight's incline). False when fewer

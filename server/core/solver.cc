@@ -44,6 +44,10 @@ constexpr float kMinHeelLiftSin = 0.005f;
 // leaves the reach clamp little to do, meters.
 constexpr float kReachMargin_m = 0.005f;
 
+// A leg that cannot reach its planted target stands on its toes first (RollOntoToes), at most
+// this far.
+constexpr float kMaxToeRoll_rad = 60.0f * kRadPerDeg;
+
 // A settling foot this close above its goal has settled (FootState::settling), meters.
 constexpr float kSettledGap_m = 1e-4f;
 // A settling foot's height over its goal decays with this time constant, seconds.
@@ -127,23 +131,49 @@ float DropToReach(const glm::vec3& hip, const glm::vec3& target, float reach) {
   return std::max(0.0f, below - std::sqrt(reach * reach - side2));
 }
 
-// How far (s in [0, 1]) the way from `animated` (the animated ankle moved with the pelvis, within
-// the leg's reach by construction) to `target` can go and stay within `reach` of `hip`: 1 when
-// the target is reachable. The answer is then the target blended back toward the animation by
-// 1 - s, position and rotation alike, so a target the leg cannot reach is never answered and the
-// foot keeps a pose between the animation's and the corrected one.
-float ReachableFraction(const glm::vec3& hip, const glm::vec3& animated, const glm::vec3& target,
-                        float reach) {
-  const glm::vec3 v = animated - hip;
-  const glm::vec3 u = target - animated;
-  const float r2 = reach * reach;
-  if (glm::dot(target - hip, target - hip) <= r2) return 1.0f;
-  const float vv = glm::dot(v, v);
-  if (vv >= r2) return 0.0f;  // the animation itself is stretched to the limit
-  // |v + s u| = reach, the root in (0, 1).
-  const float uu = glm::dot(u, u), uv = glm::dot(u, v);
-  const float s = (-uv + std::sqrt(std::max(0.0f, uv * uv - uu * (vv - r2)))) / uu;
-  return std::clamp(s, 0.0f, 1.0f);
+// The smallest roll (radians in [0, max_rad], heel up, about the world axis `axis` through
+// `pivot`) that brings `ankle` within `reach` of `hip`; when none does, the roll in that range
+// that brings it closest (so the answer is continuous as the reach is lost): 0 when a heel-up
+// roll only takes the ankle farther (a hip behind the foot). The rolled ankle's squared distance
+// to the hip is C + A cos(t) + B sin(t) = C + M cos(t - phi): closed form.
+float RollToReach(const glm::vec3& hip, const glm::vec3& pivot, const glm::vec3& ankle,
+                  const glm::vec3& axis, float reach, float max_rad) {
+  const glm::vec3 v = ankle - pivot, d = pivot - hip;
+  const float av = glm::dot(axis, v), ad = glm::dot(axis, d);
+  const float a = 2.0f * (glm::dot(v, d) - av * ad);
+  const float b = 2.0f * glm::dot(glm::cross(axis, v), d);
+  const float c = glm::dot(v, v) + glm::dot(d, d) + 2.0f * av * ad;
+  const float m = std::sqrt(a * a + b * b);
+  if (b >= 0.0f || m <= 1e-9f) return 0.0f;  // heel-up does not bring it closer
+  const auto wrap = [](float t) {            // into [0, 2 pi)
+    t = std::fmod(t, 2.0f * kPi);
+    return t < 0.0f ? t + 2.0f * kPi : t;
+  };
+  const float phi = std::atan2(b, a);     // in (-pi, 0): the distance falls from t = 0
+  const float closest = wrap(phi + kPi);  // in (0, pi)
+  const float g = (reach * reach - c) / m;
+  float roll = closest;  // no roll brings it within reach
+  if (g > -1.0f) {       // the first crossing, before the closest
+    const float spread = std::acos(std::min(g, 1.0f));
+    roll = std::min(wrap(phi + spread), wrap(phi - spread));
+  }
+  return std::min(roll, max_rad);
+}
+
+// A planted foot whose ankle lies beyond the leg's reach stands on its toes, as a leg does at the
+// end of a long stride or down a steep slope: the foot rolls heel-up about the front end of its
+// footprint (probe_ball_offset_m ahead of the ankle, on the sole: the point the animation's own
+// heel lift rolls over, AnkleTarget), which stays where it was, until the ankle is within reach
+// or the roll reaches kMaxToeRoll_rad. Nothing behind that point sinks.
+void RollOntoToes(const SolverSettings& settings, const glm::vec3& hip, float reach,
+                  FootAnswer* answer) {
+  const glm::vec3 front_local(0.0f, -settings.foot_height_m, settings.probe_ball_offset_m);
+  const glm::vec3 front = answer->position + answer->rotation * front_local;
+  const glm::vec3 axis = answer->rotation * kFootLateralLocal;
+  const float roll = RollToReach(hip, front, answer->position, axis, reach, kMaxToeRoll_rad);
+  const glm::quat turn = glm::angleAxis(roll, axis);
+  answer->rotation = glm::normalize(turn * answer->rotation);
+  answer->position = front + turn * (answer->position - front);
 }
 
 // SmoothFoot's position part: the goal's change less the animation's own travel (`carry` of it;
@@ -214,9 +244,11 @@ glm::quat SmoothGroundRotation(const FrameClock& clock, const FootWork& w, float
 // whole stance).
 void MovePinToOutput(FootState* fs, FootWork* w, FootAnswer* a) {
   glm::vec3 pin(a->reference.x, w->goal_reference.y, a->reference.z);
-  if (w->has_ground_plane) {  // the ground's height there, from the plane under the foot
-    pin.y += PlaneHeightAt(w->ground_point, w->ground_normal, pin) -
-             PlaneHeightAt(w->ground_point, w->ground_normal, w->goal_reference);
+  if (w->has_ground_plane) {
+    // The ground's height there, from the plane under the foot now: never the goal's, which
+    // during a release blend still holds the height of the pin before (a step above or below).
+    pin.y = w->live_reference.y + PlaneHeightAt(w->ground_point, w->ground_normal, pin) -
+            PlaneHeightAt(w->ground_point, w->ground_normal, w->live_reference);
   }
   fs->lock_position = w->goal_reference = pin;
   a->reference.y = std::max(a->reference.y, pin.y);  // reference.xz is the pin's already
@@ -388,8 +420,9 @@ float AnimationFloor(const CharacterInput& input, const GroundProbe& probe,
 void FitFootprint(const SolverSettings& settings, const CharacterPlan& plan, const FootInput& foot,
                   std::span<const GroundHit> foot_hits, FootWork* w, FootOutput* o) {
   const FootprintLayout& layout = plan.layout;
-  const SupportPlane support = FitSupportPlane(foot_hits, w->reference, settings.step_min_height_m,
-                                               layout.has_reference_ray ? 0 : -1);
+  const SupportPlane support =
+      FitSupportPlane(foot_hits, w->reference, settings.step_min_height_m,
+                      layout.has_reference_ray ? 0 : -1, layout.center_line_mask);
   w->grounded =
       support.found && (layout.has_reference_ray ? foot_hits[0].hit : support.hit_count >= 2);
   o->grounded = w->grounded;
@@ -602,16 +635,18 @@ float LimitReach(const SolverSettings& settings, const FootInput& foot, const Fo
                  const glm::vec3& pelvis_offset, const glm::vec3& hip, FootAnswer* answer) {
   if (foot.hip_position.has_value() && settings.pelvis) {
     // The leg's reach is known and the pelvis brings the hip down to the feet: the target never
-    // lies beyond the reach (the animated ankle, moved with the pelvis, lies within it too, so
-    // any blend of the two does). Without the pelvis a pinned foot would slide to stay in reach;
-    // the taper below lets the IK stop it a little short instead.
-    const glm::vec3 animated = foot.ankle_position + pelvis_offset;
-    const float s = ReachableFraction(*foot.hip_position + pelvis_offset, animated,
-                                      answer->position, LegReach(foot, settings));
-    if (s < 1.0f) {
-      answer->position = glm::mix(animated, answer->position, s);
-      answer->rotation = glm::normalize(glm::slerp(foot.ankle_rotation, answer->rotation, s));
+    // lies beyond the reach. A planted foot out of reach first stands on its toes; what the roll
+    // cannot take, the target gives up toward the hip (the least move that the leg can follow:
+    // the foot lifts off the ground, it never sinks into it). Without the pelvis a pinned foot
+    // would slide to stay in reach; the taper below lets the IK stop it a little short instead.
+    const glm::vec3 leg_hip = *foot.hip_position + pelvis_offset;
+    const float reach = LegReach(foot, settings);
+    if (w.has_ground_plane && glm::distance(leg_hip, answer->position) > reach) {
+      RollOntoToes(settings, leg_hip, reach, answer);
     }
+    const glm::vec3 from_hip = answer->position - leg_hip;
+    const float distance = glm::length(from_hip);
+    if (distance > reach) answer->position = leg_hip + from_hip * (reach / distance);
     return w.ground_factor;
   }
   const glm::vec3 blended = glm::mix(foot.ankle_position, answer->position, w.base_weight);

@@ -241,6 +241,28 @@ TEST(FootprintTest, RoughGroundIsAveragedNotDecidedByOnePebble) {
   EXPECT_LT(AngleDeg(FootUp(foot), core::kUp), 10.0f);
 }
 
+TEST(FootprintTest, OneTiltedFacetUnderTheHighestHitDoesNotPutTheHeelOnAnotherSurface) {
+  // Nearly flat ground (hits within 1.7 cm, as sampled from rolling noise) whose highest hit, the
+  // ball, lies on a facet tilted 13 degrees: measured along that facet's normal the heel, 22 cm
+  // behind, would be 5.3 cm off "its" surface. It is one surface; the heel carries the foot too.
+  const glm::vec3 tilted(-0.229f, 0.966f, -0.121f);
+  const std::vector<core::GroundHit> hits = {
+      Hit({-2.085f, 0.003f, 3.508f}, {-0.155f, 0.983f, -0.100f}),  // reference
+      Hit({-2.254f, 0.009f, 3.468f}, {0.131f, 0.991f, 0.003f}),    // heel
+      Hit({-2.030f, 0.014f, 3.518f}, tilted),                      // ball: the highest
+      Hit({-2.133f, -0.003f, 3.449f}, {0.010f, 1.000f, 0.019f}),   // sides
+      Hit({-2.152f, -0.002f, 3.537f}, {0.069f, 0.997f, -0.021f}),
+  };
+  const core::SupportPlane plane =
+      core::FitSupportPlane(hits, {-2.085f, 0.08f, 3.508f}, 0.05f, /*reference_index=*/0);
+  ASSERT_TRUE(plane.found);
+  EXPECT_EQ(plane.support_count, 5u);
+  EXPECT_FALSE(plane.other_surfaces);
+  for (const core::GroundHit& hit : hits) {  // the sole rests on them all, under none
+    EXPECT_GE(core::PlaneHeightAt(plane.point, plane.normal, hit.point), hit.point.y - 1e-4f);
+  }
+}
+
 TEST(FootprintTest, AtALedgeTheRaysThatHitCarryTheFoot) {
   //   H  C  B
   //   |  |  |

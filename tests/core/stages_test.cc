@@ -457,6 +457,55 @@ TEST(LimitReachStage, WithThePelvisNoAnswerLiesBeyondTheLeg) {
   EXPECT_GT(a.position.y, -0.2f);
 }
 
+TEST(LimitReachStage, APlantedFootOutOfReachStandsOnItsToesInsteadOfSinkingOrSliding) {
+  SolverSettings settings;
+  settings.pelvis = true;
+  // The hip 0.6 m ahead of and 0.55 m above a flat foot planted on y = 0: 0.81 m from the ankle
+  // (which is foot_height_m over the ground), beyond the 0.78 m leg.
+  const glm::vec3 hip(0, 0.55f + settings.foot_height_m, 0.6f);
+  FootInput foot = Foot({0, settings.foot_height_m, 0}, YawPitchRoll(0));
+  foot.hip_position = hip;
+  foot.leg_length_m = 0.78f;
+  stage::FootWork w;
+  w.ground_factor = 1.0f;
+  w.has_ground_plane = true;
+  stage::FootAnswer a;
+  a.position = foot.ankle_position;
+  a.rotation = foot.ankle_rotation;
+  const auto sole = [&](float forward_m) {  // a sole point this far ahead of the ankle
+    return a.position + a.rotation * glm::vec3(0, -settings.foot_height_m, forward_m);
+  };
+  const glm::vec3 front_before = sole(settings.probe_ball_offset_m);
+  stage::LimitReach(settings, foot, w, glm::vec3(0), hip, &a);
+  EXPECT_LE(glm::distance(a.position, hip), 0.78f + 1e-4f);
+  // The front of the footprint stays where it was planted; the heel rose; nothing is under y = 0.
+  EXPECT_NEAR(glm::distance(sole(settings.probe_ball_offset_m), front_before), 0.0f, 1e-4f);
+  EXPECT_GT(sole(-settings.probe_heel_offset_m).y, 0.02f);
+  EXPECT_GE(sole(0.0f).y, -1e-5f);
+}
+
+TEST(LimitReachStage, AFootReachingForwardDoesNotRollItsHeelUp) {
+  SolverSettings settings;
+  settings.pelvis = true;
+  // The hip low and far behind the foot (0.83 m from the ankle): a heel-up roll about the front
+  // of the sole only takes the ankle farther. The answer keeps its rotation and comes back
+  // toward the hip.
+  const glm::vec3 hip(0, 0.3f, -0.8f);
+  FootInput foot = Foot({0, settings.foot_height_m, 0}, YawPitchRoll(0));
+  foot.hip_position = hip;
+  foot.leg_length_m = 0.78f;
+  stage::FootWork w;
+  w.ground_factor = 1.0f;
+  w.has_ground_plane = true;
+  stage::FootAnswer a;
+  a.position = foot.ankle_position;
+  a.rotation = foot.ankle_rotation;
+  stage::LimitReach(settings, foot, w, glm::vec3(0), hip, &a);
+  EXPECT_LE(glm::distance(a.position, hip), 0.78f + 1e-4f);
+  EXPECT_NEAR(std::abs(glm::dot(a.rotation, foot.ankle_rotation)), 1.0f, 1e-5f);
+  EXPECT_GT(a.position.y, settings.foot_height_m);  // lifted toward the hip, not into the ground
+}
+
 TEST(WeighFootStage, DerivedContactLiftsAFootTheAnimationPutsIntoTheGroundAtOnce) {
   stage::FootWork w;
   w.contact = 0.0f;  // swinging
