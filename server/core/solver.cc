@@ -44,8 +44,8 @@ constexpr float kMinHeelLiftSin = 0.005f;
 // leaves the reach clamp little to do, meters.
 constexpr float kReachMargin_m = 0.005f;
 
-// A leg that cannot reach its planted target stands on its toes first (RollOntoToes), at most
-// this far.
+// A leg that cannot reach its planted target rolls onto an end of its sole first
+// (RollOntoSoleEnd), at most this far.
 constexpr float kMaxToeRoll_rad = 60.0f * kRadPerDeg;
 
 // A settling foot this close above its goal has settled (FootState::settling), meters.
@@ -160,20 +160,32 @@ float RollToReach(const glm::vec3& hip, const glm::vec3& pivot, const glm::vec3&
   return std::min(roll, max_rad);
 }
 
-// A planted foot whose ankle lies beyond the leg's reach stands on its toes, as a leg does at the
-// end of a long stride or down a steep slope: the foot rolls heel-up about the front end of its
-// footprint (probe_ball_offset_m ahead of the ankle, on the sole: the point the animation's own
-// heel lift rolls over, AnkleTarget), which stays where it was, until the ankle is within reach
-// or the roll reaches kMaxToeRoll_rad. Nothing behind that point sinks.
-void RollOntoToes(const SolverSettings& settings, const glm::vec3& hip, float reach,
-                  FootAnswer* answer) {
-  const glm::vec3 front_local(0.0f, -settings.foot_height_m, settings.probe_ball_offset_m);
-  const glm::vec3 front = answer->position + answer->rotation * front_local;
-  const glm::vec3 axis = answer->rotation * kFootLateralLocal;
-  const float roll = RollToReach(hip, front, answer->position, axis, reach, kMaxToeRoll_rad);
+// A planted foot whose ankle lies beyond the leg's reach rolls onto one end of its sole, as a leg
+// does landing a long stride (onto the heel) or leaving it (onto the toes): the end the animation
+// keeps lowest (its heel when it points the toes up, as at heel strike, else the front), the other
+// when rolling about that one does not bring the ankle toward the hip. The front end is the
+// footprint's (probe_ball_offset_m ahead of the ankle, on the sole: the point the animation's own
+// heel lift rolls over, AnkleTarget), the heel end probe_heel_offset_m behind. The pivot stays
+// where it was and nothing sinks, until the ankle is within reach or the roll reaches
+// kMaxToeRoll_rad.
+void RollOntoSoleEnd(const SolverSettings& settings, const FootInput& foot, const glm::vec3& hip,
+                     float reach, FootAnswer* answer) {
+  const glm::vec3 lateral = answer->rotation * kFootLateralLocal;
+  const glm::vec3 front(0.0f, -settings.foot_height_m, settings.probe_ball_offset_m);
+  const glm::vec3 heel(0.0f, -settings.foot_height_m, -settings.probe_heel_offset_m);
+  const bool heel_first = (foot.ankle_rotation * kFootForwardLocal).y > 0.0f;  // toes up
+  glm::vec3 axis =
+      heel_first ? -lateral : lateral;  // toes up about the heel, heel up about the front
+  glm::vec3 pivot = answer->position + answer->rotation * (heel_first ? heel : front);
+  float roll = RollToReach(hip, pivot, answer->position, axis, reach, kMaxToeRoll_rad);
+  if (roll <= 0.0f) {  // the other end
+    axis = -axis;
+    pivot = answer->position + answer->rotation * (heel_first ? front : heel);
+    roll = RollToReach(hip, pivot, answer->position, axis, reach, kMaxToeRoll_rad);
+  }
   const glm::quat turn = glm::angleAxis(roll, axis);
   answer->rotation = glm::normalize(turn * answer->rotation);
-  answer->position = front + turn * (answer->position - front);
+  answer->position = pivot + turn * (answer->position - pivot);
 }
 
 // SmoothFoot's position part: the goal's change less the animation's own travel (`carry` of it;
@@ -244,11 +256,9 @@ glm::quat SmoothGroundRotation(const FrameClock& clock, const FootWork& w, float
 // whole stance).
 void MovePinToOutput(FootState* fs, FootWork* w, FootAnswer* a) {
   glm::vec3 pin(a->reference.x, w->goal_reference.y, a->reference.z);
-  if (w->has_ground_plane) {
-    // The ground's height there, from the plane under the foot now: never the goal's, which
-    // during a release blend still holds the height of the pin before (a step above or below).
-    pin.y = w->live_reference.y + PlaneHeightAt(w->ground_point, w->ground_normal, pin) -
-            PlaneHeightAt(w->ground_point, w->ground_normal, w->live_reference);
+  if (w->has_ground_plane) {  // the ground's height there, from the plane under the foot
+    pin.y += PlaneHeightAt(w->ground_point, w->ground_normal, pin) -
+             PlaneHeightAt(w->ground_point, w->ground_normal, w->goal_reference);
   }
   fs->lock_position = w->goal_reference = pin;
   a->reference.y = std::max(a->reference.y, pin.y);  // reference.xz is the pin's already
@@ -635,14 +645,15 @@ float LimitReach(const SolverSettings& settings, const FootInput& foot, const Fo
                  const glm::vec3& pelvis_offset, const glm::vec3& hip, FootAnswer* answer) {
   if (foot.hip_position.has_value() && settings.pelvis) {
     // The leg's reach is known and the pelvis brings the hip down to the feet: the target never
-    // lies beyond the reach. A planted foot out of reach first stands on its toes; what the roll
-    // cannot take, the target gives up toward the hip (the least move that the leg can follow:
-    // the foot lifts off the ground, it never sinks into it). Without the pelvis a pinned foot
-    // would slide to stay in reach; the taper below lets the IK stop it a little short instead.
+    // lies beyond the reach. A planted foot out of reach first rolls onto an end of its sole;
+    // what the roll cannot take, the target gives up toward the hip (the least move that the leg
+    // can follow: the foot lifts off the ground, it never sinks into it). Without the pelvis a
+    // pinned foot would slide to stay in reach; the taper below lets the IK stop it a little
+    // short instead.
     const glm::vec3 leg_hip = *foot.hip_position + pelvis_offset;
     const float reach = LegReach(foot, settings);
     if (w.has_ground_plane && glm::distance(leg_hip, answer->position) > reach) {
-      RollOntoToes(settings, leg_hip, reach, answer);
+      RollOntoSoleEnd(settings, foot, leg_hip, reach, answer);
     }
     const glm::vec3 from_hip = answer->position - leg_hip;
     const float distance = glm::length(from_hip);

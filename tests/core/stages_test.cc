@@ -484,12 +484,12 @@ TEST(LimitReachStage, APlantedFootOutOfReachStandsOnItsToesInsteadOfSinkingOrSli
   EXPECT_GE(sole(0.0f).y, -1e-5f);
 }
 
-TEST(LimitReachStage, AFootReachingForwardDoesNotRollItsHeelUp) {
+TEST(LimitReachStage, AFootReachingForwardOutOfReachRollsOntoItsHeel) {
   SolverSettings settings;
   settings.pelvis = true;
-  // The hip low and far behind the foot (0.83 m from the ankle): a heel-up roll about the front
-  // of the sole only takes the ankle farther. The answer keeps its rotation and comes back
-  // toward the hip.
+  // The hip low and far behind a flat foot (0.83 m from the ankle, leg 0.78 m), as a long stride
+  // lands: a heel-up roll about the front of the sole would take the ankle farther, so the foot
+  // rolls toes-up about its heel, which stays where it was.
   const glm::vec3 hip(0, 0.3f, -0.8f);
   FootInput foot = Foot({0, settings.foot_height_m, 0}, YawPitchRoll(0));
   foot.hip_position = hip;
@@ -500,10 +500,15 @@ TEST(LimitReachStage, AFootReachingForwardDoesNotRollItsHeelUp) {
   stage::FootAnswer a;
   a.position = foot.ankle_position;
   a.rotation = foot.ankle_rotation;
+  const auto sole = [&](float forward_m) {  // a sole point this far ahead of the ankle
+    return a.position + a.rotation * glm::vec3(0, -settings.foot_height_m, forward_m);
+  };
+  const glm::vec3 heel_before = sole(-settings.probe_heel_offset_m);
   stage::LimitReach(settings, foot, w, glm::vec3(0), hip, &a);
   EXPECT_LE(glm::distance(a.position, hip), 0.78f + 1e-4f);
-  EXPECT_NEAR(std::abs(glm::dot(a.rotation, foot.ankle_rotation)), 1.0f, 1e-5f);
-  EXPECT_GT(a.position.y, settings.foot_height_m);  // lifted toward the hip, not into the ground
+  EXPECT_NEAR(glm::distance(sole(-settings.probe_heel_offset_m), heel_before), 0.0f, 1e-4f);
+  EXPECT_GT(sole(settings.probe_ball_offset_m).y, 0.02f);  // the toes came up
+  EXPECT_GE(sole(0.0f).y, -1e-5f);
 }
 
 TEST(WeighFootStage, DerivedContactLiftsAFootTheAnimationPutsIntoTheGroundAtOnce) {
