@@ -646,10 +646,10 @@ float LimitReach(const SolverSettings& settings, const FootInput& foot, const Fo
   if (foot.hip_position.has_value() && settings.pelvis) {
     // The leg's reach is known and the pelvis brings the hip down to the feet: the target never
     // lies beyond the reach. A planted foot out of reach first rolls onto an end of its sole;
-    // what the roll cannot take, the target gives up toward the hip (the least move that the leg
-    // can follow: the foot lifts off the ground, it never sinks into it). Without the pelvis a
-    // pinned foot would slide to stay in reach; the taper below lets the IK stop it a little
-    // short instead.
+    // what the roll cannot take, the target gives up vertically (it lifts off the ground where it
+    // stands: no sliding, never into the ground), toward the hip only when even straight under
+    // it the leg is too short. Without the pelvis a pinned foot would slide to stay in reach; the
+    // taper below lets the IK stop it a little short instead.
     const glm::vec3 leg_hip = *foot.hip_position + pelvis_offset;
     const float reach = LegReach(foot, settings);
     if (w.has_ground_plane && glm::distance(leg_hip, answer->position) > reach) {
@@ -657,7 +657,12 @@ float LimitReach(const SolverSettings& settings, const FootInput& foot, const Fo
     }
     const glm::vec3 from_hip = answer->position - leg_hip;
     const float distance = glm::length(from_hip);
-    if (distance > reach) answer->position = leg_hip + from_hip * (reach / distance);
+    const float side2 = from_hip.x * from_hip.x + from_hip.z * from_hip.z;
+    if (distance > reach && side2 < reach * reach) {
+      answer->position.y = leg_hip.y + std::copysign(std::sqrt(reach * reach - side2), from_hip.y);
+    } else if (distance > reach) {
+      answer->position = leg_hip + from_hip * (reach / distance);
+    }
     return w.ground_factor;
   }
   const glm::vec3 blended = glm::mix(foot.ankle_position, answer->position, w.base_weight);
