@@ -221,9 +221,11 @@ struct FootAnswer {
 FootAnswer SmoothFoot(const SolverSettings& settings, const FrameClock& clock,
                       const FootInput& foot, FootState* fs, FootWork* w);
 
-// Reach: with the pelvis on and the foot's hip given, the answer is blended back toward the
-// animated ankle (moved with the pelvis) until it lies within the leg's reach; otherwise the
-// reach taper (contact.h ReachWeight) against `hip`. Returns the ground factor for the weight.
+// Reach: with the pelvis on and the foot's hip given, an answer beyond the leg's reach rolls onto
+// an end of its sole (the heel when the animation points the toes up, else the front; the pivot
+// stays put), then what remains lifts it straight up (toward the hip only when the leg is too
+// short even straight under it): never into the ground, no sliding. Otherwise the reach taper
+// (contact.h ReachWeight) against `hip`. Returns the ground factor for the weight.
 float LimitReach(const SolverSettings& settings, const FootInput& foot, const FootWork& w,
                  const glm::vec3& pelvis_offset, const glm::vec3& hip, FootAnswer* answer);
 

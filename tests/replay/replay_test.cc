@@ -149,10 +149,10 @@ TEST_F(ReplayTest, CmuWalkStaysOnTheGroundOfTheFlatAndSlopeLanes) {
 // else the synthetic walk) on four generated terrains, two random paths each, with the
 // from-frame-0 and teleport variants, toes+probes+lock+pelvis with both contact sources. Not
 // every target of issue 10 is met yet (docs/EVALUATION.md, "The sweep"): this holds issue 10's
-// targets where they are met (no run overreaches; with the clip's curve the median run floats
-// under 1% and jitters under 1 cm) and, where they are not yet, bounds just above today's
-// median (curve penetration 1.2%, sliding 1.03 cm; derived F1 0.958), so that a regression
-// shows.
+// targets where they are met (no run overreaches or penetrates more than 1 cm in 0.5% of its
+// contact frames, with either source; with the curve no run slides 1 cm; the median run floats
+// under 1% and jitters and slides under 1 cm with either) and, where they are not yet, bounds
+// just above today's (derived F1 median 0.958), so that a regression shows.
 TEST_F(ReplayTest, TheShortSweepHoldsItsBounds) {
   ASSERT_NE(client_, nullptr);
   SweepOptions options = DefaultSweep(testing::DataDir(), /*short_sweep=*/true);
@@ -162,17 +162,18 @@ TEST_F(ReplayTest, TheShortSweepHoldsItsBounds) {
   const nlohmann::json summary = SweepJson(*result)["summary"];
   SCOPED_TRACE(SweepMarkdown(*result));
   for (const char* source : {"derived", "curve"}) {
-    EXPECT_EQ(summary[source]["overreach_frames_ratio"]["worst"].get<float>(), 0.0f) << source;
+    const nlohmann::json& s = summary[source];
+    EXPECT_EQ(s["overreach_frames_ratio"]["worst"].get<float>(), 0.0f) << source;
+    // A foot out of reach rolls onto an end of its sole instead of being blended into the slope
+    // (LimitReach): 0% in every run here, 9-49% before in the worst runs of the full sweep.
+    EXPECT_LT(s["penetration_frames_ratio"]["worst"].get<float>(), 0.005f) << source;
+    EXPECT_LT(s["float_frames_ratio"]["median"].get<float>(), kSweepFloat) << source;
+    EXPECT_LT(s["jitter_m_p99"]["median"].get<float>(), kSweepJitter_m) << source;
+    // Derived: 0.53 cm here, 1.5 cm before the roll (PlantWhereSeen took it from 2.2).
+    EXPECT_LT(s["sliding_m_p95"]["median"].get<float>(), 0.01f) << source;
   }
-  const nlohmann::json& curve = summary["curve"];
-  EXPECT_LT(curve["float_frames_ratio"]["median"].get<float>(), kSweepFloat);
-  EXPECT_LT(curve["jitter_m_p99"]["median"].get<float>(), kSweepJitter_m);
-  EXPECT_LT(curve["penetration_frames_ratio"]["median"].get<float>(), 0.02f);
-  EXPECT_LT(curve["sliding_m_p95"]["median"].get<float>(), 0.015f);
+  EXPECT_LT(summary["curve"]["sliding_m_p95"]["worst"].get<float>(), 0.01f);
   EXPECT_GE(summary["derived"]["contact_f1"]["median"].get<float>(), 0.93f);
-  // Derived contact: a touchdown is planted where the engine showed the foot (PlantWhereSeen);
-  // 1.5 cm here (the short sweep's clips are cut and its terrains the hard ones), 2.2 before.
-  EXPECT_LT(summary["derived"]["sliding_m_p95"]["median"].get<float>(), 0.018f);
 }
 
 }  // namespace
