@@ -51,6 +51,11 @@ struct FootState {
                                              // (contact.h ContactPoints: heel, ball, front)
   std::array<glm::vec3, 3> before_sole{};    // and of the frame before it
   float before_dt_s = 0.0f;                  // the step between those two; 0: unknown
+  // Moving ground (solver_stages.h RideGround): the part this foot rides (0: none; the lock's
+  // part while locked, else the part under it) and where that part stood last frame (world).
+  uint32_t ride_part_id = 0;
+  glm::vec3 ride_position{0.0f};
+  glm::quat ride_rotation{1.0f, 0, 0, 0};
 };
 
 // One character. Reset (all feet uninitialized, pelvis zero) when the foot count changes or a

@@ -105,6 +105,7 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
     plane.point =
         glm::vec3(reference.x, PlaneHeightAt(hits[0].point, plane.normal, reference), reference.z);
     plane.layer = hits[0].layer;
+    plane.part = hits[0].part;
     return plane;
   }
   constexpr size_t kMaxHits = 16;
@@ -180,7 +181,9 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
   plane.point = glm::vec3(reference.x, PlaneHeightAt(point, normal, reference), reference.z);
   const bool reference_supports =
       reference_index >= 0 && static_cast<size_t>(reference_index) < n && selected[reference_index];
-  plane.layer = reference_supports ? hits[reference_index].layer : hits[seed].layer;
+  const GroundHit& supporting = reference_supports ? hits[reference_index] : hits[seed];
+  plane.layer = supporting.layer;
+  plane.part = supporting.part;
   return plane;
 }
 

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
 #include <glm/vec3.hpp>
 #include <span>
 
@@ -16,6 +18,21 @@ struct GroundRay {
   glm::vec3 direction{0.0f, -1.0f, 0};  // world space, unit length (callers normalize)
   float max_distance_m = 1.0f;          // [Limit: > 0] along `direction`
   uint32_t layer_mask = kAllLayers;     // bit i: the ray sees triangles on layer i
+};
+
+// Where a movable part of the level (an elevator, a platform, a deck) stands this frame and how
+// it moves. The part's mesh is in its local frame: world = position + rotation * local.
+struct PartMotion {
+  uint32_t part_id = 0;                          // >= 1 (0 is the static mesh, never a part)
+  glm::vec3 position{0.0f};                      // world, meters: the part's origin
+  glm::quat rotation{1.0f, 0.0f, 0.0f, 0.0f};    // world, unit: local -> world
+  glm::vec3 velocity_mps{0.0f};                  // world, m/s: of the origin
+  glm::vec3 angular_velocity_rps{0.0f};          // world, rad/s: about the origin
+
+  // Velocity of the part's material point at `point` (world, meters): v + w x r, world, m/s.
+  glm::vec3 PointVelocity(const glm::vec3& point) const {
+    return velocity_mps + glm::cross(angular_velocity_rps, point - position);
+  }
 };
 
 // The nearest hit of a ray, or a miss (`hit == false`, other fields unspecified).
@@ -32,6 +49,10 @@ struct GroundHit {
   // solver never refuses ground for a back face; it uses the flag only to see through a slab it
   // has already rejected as a ceiling. Implementations that cannot tell leave it true.
   bool front_face = true;
+  // The movable part hit: its id (0 = the static mesh) and its motion this frame (null on static
+  // ground; valid as long as the GroundQuery that answered).
+  uint32_t part_id = 0;
+  const PartMotion* part = nullptr;
 };
 
 // Thread-safety: implementations must allow concurrent CastRays calls from any thread (a
@@ -43,6 +64,13 @@ class GroundQuery {
   virtual ~GroundQuery() = default;
   // hits.size() must equal rays.size(). Rays of one call may be traced together as packets.
   virtual void CastRays(std::span<const GroundRay> rays, std::span<GroundHit> hits) const = 0;
+  // The motion of movable part `part_id` this frame, or null when the ground has no such part
+  // (static ground has none). Valid as long as this GroundQuery. The solver uses it to carry a
+  // foot that stood on the part last frame (solver_stages.h RideGround).
+  virtual const PartMotion* FindPart(uint32_t part_id) const {
+    (void)part_id;
+    return nullptr;
+  }
 };
 
 }  // namespace footfall::core

@@ -405,6 +405,11 @@ void FitFootprint(const SolverSettings& settings, const CharacterPlan& plan, con
     o->ground_point = support.point;
     o->ground_normal = support.normal;
     o->ground_layer = support.layer;
+    w->ground_part = support.part;
+    if (support.part != nullptr) {
+      o->ground_part_id = support.part->part_id;
+      o->ground_velocity_mps = support.part->PointVelocity(support.point);
+    }
   } else {
     w->live_reference = w->reference;
     // With the lift composed on top (FootGoal), the animated rotation.
@@ -415,6 +420,69 @@ void FitFootprint(const SolverSettings& settings, const CharacterPlan& plan, con
   }
 }
 
+namespace {
+
+// The rigid motion of a part from where it stood (`position`, `rotation`) to `now`.
+struct RigidDelta {
+  glm::quat rotation{1.0f, 0, 0, 0};
+  glm::vec3 from{0.0f};
+  glm::vec3 to{0.0f};
+  glm::vec3 Point(const glm::vec3& p) const { return to + rotation * (p - from); }
+  glm::quat Rotation(const glm::quat& q) const { return glm::normalize(rotation * q); }
+};
+
+void CarryFootState(const RigidDelta& d, FootState* fs) {
+  fs->lock_position = d.Point(fs->lock_position);
+  fs->lock_rotation = d.Rotation(fs->lock_rotation);
+  fs->lock_animated_reference = d.Point(fs->lock_animated_reference);
+  fs->release_position = d.Point(fs->release_position);
+  fs->release_rotation = d.Rotation(fs->release_rotation);
+  fs->smoothed_position = d.Point(fs->smoothed_position);
+  fs->smoothed_velocity_mps = d.rotation * fs->smoothed_velocity_mps;
+  fs->smoothed_rotation = d.Rotation(fs->smoothed_rotation);
+  fs->smoothed_angular_velocity_rps = d.rotation * fs->smoothed_angular_velocity_rps;
+  fs->goal_position = d.Point(fs->goal_position);
+  fs->goal_rotation = d.Rotation(fs->goal_rotation);
+  fs->previous_ankle = d.Point(fs->previous_ankle);
+  fs->previous_reference = d.Point(fs->previous_reference);
+  fs->previous_rotation = d.Rotation(fs->previous_rotation);
+  for (glm::vec3& p : fs->previous_sole) p = d.Point(p);
+  for (glm::vec3& p : fs->before_sole) p = d.Point(p);
+}
+
+}  // namespace
+
+void RideGround(const GroundQuery& ground, FootState* fs, FootWork* w) {
+  w->ride_velocity_mps = glm::vec3(0.0f);
+  if (fs == nullptr || fs->ride_part_id == 0) return;
+  const PartMotion* now = ground.FindPart(fs->ride_part_id);
+  if (now == nullptr) {
+    fs->ride_part_id = 0;
+    return;
+  }
+  if (fs->initialized) {
+    RigidDelta d;
+    d.rotation = glm::normalize(now->rotation * glm::conjugate(fs->ride_rotation));
+    d.from = fs->ride_position;
+    d.to = now->position;
+    CarryFootState(d, fs);
+  }
+  fs->ride_position = now->position;
+  fs->ride_rotation = now->rotation;
+  w->ride_velocity_mps = now->PointVelocity(w->reference);
+}
+
+void StoreRide(const FootWork& w, FootState* fs) {
+  // A pinned foot keeps the ground it was locked on (RideGround keeps its pose current).
+  if (w.locked && !w.lock_taken) return;
+  const PartMotion* part = w.grounded ? w.ground_part : nullptr;
+  fs->ride_part_id = part != nullptr ? part->part_id : 0;
+  if (part != nullptr) {
+    fs->ride_position = part->position;
+    fs->ride_rotation = part->rotation;
+  }
+}
+
 void ReadFootHistory(const FrameClock& clock, const CharacterInput& input, const FootInput& foot,
                      const FootState* fs, FootWork* w) {
   w->history = clock.continuous && fs != nullptr && fs->initialized;
@@ -422,8 +490,11 @@ void ReadFootHistory(const FrameClock& clock, const CharacterInput& input, const
   // The reference joint's speed over the last frame (the lock's stillness test), less the root's
   // vertical velocity (a planted foot carried up a slope by the character controller rises with
   // the root).
+  // On a part (RideGround) the history was carried with it: speeds relative to the part, and the
+  // root's vertical velocity less the part's.
   const glm::vec3 velocity = (w->reference - fs->previous_reference) / clock.dt_s;
-  w->reference_speed_mps = glm::length(velocity - glm::vec3(0.0f, input.root_velocity_mps.y, 0.0f));
+  const float root_vy = input.root_velocity_mps.y - w->ride_velocity_mps.y;
+  w->reference_speed_mps = glm::length(velocity - glm::vec3(0.0f, root_vy, 0.0f));
   w->vertical_speed_mps = (foot.ankle_position.y - fs->previous_ankle.y) / clock.dt_s;
 }
 
@@ -898,6 +969,7 @@ void CastWithCeilingRule(const GroundQuery& ground, std::span<GroundRay> rays,
     FootOutput& o = out->feet[i];
     o = FootOutput{};
     stage::FitFootprint(settings, plan, foot, hits.span(i * plan.probes, plan.probes), &w, &o);
+    stage::RideGround(ground, foot_state(i), &w);
     stage::ReadFootHistory(clock, input, foot, foot_state(i), &w);
     stage::FootContact(settings, clock, input, foot, floor_y, foot_state(i), &w);
     o.contact_weight = w.contact;
@@ -929,7 +1001,10 @@ void CastWithCeilingRule(const GroundQuery& ground, std::span<GroundRay> rays,
     o.position_weight = weight.weight;
     o.rotation_weight = weight.weight;
     o.locked = w.locked;
-    if (fs != nullptr) stage::StoreFootState(clock, foot, w, answer, weight, fs);
+    if (fs != nullptr) {
+      stage::StoreFootState(clock, foot, w, answer, weight, fs);
+      stage::StoreRide(w, fs);
+    }
     if (stage::AimPlantRay(settings, plan, o, out->ground, &w, &rays[plan.plant_base + plant_count],
                            &max_y[plan.ray_count + plant_count])) {
       w.plant_ray = static_cast<int>(plant_count++);

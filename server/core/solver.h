@@ -66,6 +66,10 @@ struct FootOutput {
   glm::vec3 plant_point{0.0f};               // world, meters: ground under the landing
   glm::vec3 plant_normal{0.0f, 1.0f, 0.0f};  // world, unit
   float plant_time_s = 0.0f;                 // seconds until the predicted plant
+  // The movable part the foot stands on (0: static ground, or not grounded) and the ground's
+  // velocity at ground_point (the part's v + w x r), world, m/s; zero on static ground.
+  uint32_t ground_part_id = 0;
+  glm::vec3 ground_velocity_mps{0.0f};
 };
 
 enum class SurfaceClass : uint8_t { kNone, kFlat, kSlope, kStairs };
@@ -155,6 +159,11 @@ struct CharacterOutput {
 // ground under the reference joint moved by the horizontal root velocity * t, where t is the
 // foot's sole height above its ground divided by its descent speed (stream, when it descends
 // faster than 0.05 m/s) or by 0.5 m/s, at most 1 s.
+// Moving ground (GroundHit.part, GroundQuery::FindPart): a foot that stood on a movable part
+// last frame has its state (pin, smoothing, animation history) carried by the part's motion since
+// then before anything else (it rides translation and rotation, no sliding relative to the part);
+// its speeds, the lock's drift and derived contact are then measured relative to the part. Each
+// foot answers ground_part_id and ground_velocity_mps at its ground point.
 // The work is done in named stages (solver_stages.h), each with its own tests
 // (tests/core/stages_test.cc).
 void SolveCharacter(const GroundQuery& ground, const SolverSettings& settings,

@@ -9,6 +9,7 @@
 //   AimBodyRays     probe: the capsule's rays (body layers, foot layers) and the step probe ahead
 //   SolveGroundProbe, AnimationFloor   the capsule's ground facts; the floor the animation walks on
 //   FitFootprint    the plane under the foot: grounded, the live (unlocked) target, the heel lift
+//   RideGround      moving ground: the foot's state carried by its part's motion since last frame
 //   ReadFootHistory the foot's speeds since the last frame
 //   FootContact     the given curve, or contact derived from the animation (held on a stream)
 //   PlantWhereSeen  derived touchdown: the answer restarts where the engine showed the foot
@@ -19,6 +20,7 @@
 //   LimitReach      no answer beyond the leg (with the pelvis), or the reach taper (without)
 //   WeighFoot       position and rotation weight, smoothed
 //   StoreFootState  what the next frame needs of this one
+//   StoreRide       the part the foot rides into the next frame, and where it stands now
 //   AimPlantRay, ReadPlantHit          plant prediction for a swinging foot (a second batch)
 //   OutputIsFinite, FallBackToAnimation   never a NaN or Inf answer
 #pragma once
@@ -97,6 +99,10 @@ struct FootWork {
   glm::vec3 live_reference{0.0f};
   glm::quat live_ground_rotation{1.0f, 0, 0, 0};
   glm::quat heel_lift{1.0f, 0, 0, 0};
+  // FitFootprint: the movable part under the foot (null: static ground or none). RideGround: the
+  // velocity of the part the foot rode at the animated reference joint, world, m/s (else zero).
+  const PartMotion* ground_part = nullptr;
+  glm::vec3 ride_velocity_mps{0.0f};
   // ReadFootHistory.
   bool history = false;             // a previous frame of this foot exists (dt > 0)
   float reference_speed_mps = -1;   // reference joint less the root's vertical speed; <0 unknown
@@ -147,6 +153,13 @@ float AnimationFloor(const CharacterInput& input, const GroundProbe& probe,
 // the ground facts of `o` (grounded, ground point, normal, layer).
 void FitFootprint(const SolverSettings& settings, const CharacterPlan& plan, const FootInput& foot,
                   std::span<const GroundHit> foot_hits, FootWork* w, FootOutput* o);
+
+// Moving ground: when the foot rode a part last frame (fs->ride_part_id) and `ground` still has
+// it, every world-space point and rotation the state keeps (pin, release, smoothing, goal,
+// animation history) is moved by the part's motion since last frame (rigid: rotation about the
+// part's origin, then its travel), so the foot stays where it was on the part and its speeds are
+// measured relative to it. Sets w->ride_velocity_mps. A part gone: the foot rides nothing.
+void RideGround(const GroundQuery& ground, FootState* fs, FootWork* w);
 
 // The foot's speeds over the last frame (`fs` null or uninitialized: no history).
 void ReadFootHistory(const FrameClock& clock, const CharacterInput& input, const FootInput& foot,
@@ -243,6 +256,10 @@ FootWeight WeighFoot(const FrameClock& clock, const FootWork& w, const FootState
 // What the next frame needs of this one.
 void StoreFootState(const FrameClock& clock, const FootInput& foot, const FootWork& w,
                     const FootAnswer& answer, const FootWeight& weight, FootState* fs);
+
+// The part the foot rides next frame (the one it was locked on while locked, else the one under
+// it) and where that part stands now.
+void StoreRide(const FootWork& w, FootState* fs);
 
 // Plant prediction for a swinging, unlocked foot: the ray under where it will land and the time
 // until then (w->plant_time_s). False when there is nothing to predict or to measure the fall

@@ -85,11 +85,14 @@ grpc::Status LevelService::LoadLevel(grpc::ServerContext*, const pb::LoadLevelRe
   const std::string display_name = level::QuoteInput(request->path());
   const std::string level_id = level::QuoteInput(request->level_id());
   const auto start = std::chrono::steady_clock::now();
+  auto part_rules = PartRulesFromProto(request->part_rules());
+  if (!part_rules.ok()) return ToGrpcStatus(part_rules.status());
   auto mesh = level::LoadLevelFile(*path, display_name, load_limits_);
   if (!mesh.ok()) {
     spdlog::warn("LoadLevel '{}' refused: {}", level_id, CapStatusMessage(mesh.status().message()));
     return ToGrpcStatus(mesh.status());
   }
+  mesh->part_ids = level::AssignParts(*mesh, *part_rules);
   const bool replaces = store_->Get(request->level_id()) != nullptr;
   auto info =
       store_->Commit(request->level_id(), *mesh, *rules, display_name, MillisecondsSince(start));
@@ -292,6 +295,7 @@ grpc::Status LevelService::UploadLevel(grpc::ServerContext* context,
                ? core::Status(core::StatusCode::kUnavailable, "the client went away")
                : core::Status::Ok();
   };
+  mesh.part_ids = level::AssignParts(mesh, {});  // the chunks' part ids
   const bool replaces = store_->Get(header.level_id()) != nullptr;
   auto info = store_->Commit(header.level_id(), mesh, *rules, "upload:" + level_id,
                              MillisecondsSince(start), still_wanted);
@@ -333,7 +337,18 @@ grpc::Status LevelService::Raycast(grpc::ServerContext*, const pb::RaycastReques
   std::vector<core::GroundRay> rays;
   if (core::Status s = FromProto(*request, limits_, &rays); !s.ok()) return ToGrpcStatus(s);
   std::vector<core::GroundHit> hits(rays.size());
-  level->CastRays(rays, hits);
+  if (request->parts_size() > 0) {
+    // Moved parts: a top level of this call's own (the level is never changed).
+    std::vector<core::PartMotion> parts;
+    if (core::Status s = FromProto(request->parts(), "parts", &parts); !s.ok()) {
+      return ToGrpcStatus(s);
+    }
+    level::PosedLevel posed(level);
+    if (core::Status s = posed.SetParts(parts, "parts"); !s.ok()) return ToGrpcStatus(s);
+    posed.CastRays(rays, hits);
+  } else {
+    level->CastRays(rays, hits);
+  }
   response->mutable_hits()->Reserve(static_cast<int>(hits.size()));
   for (const core::GroundHit& hit : hits) ToProto(hit, response->add_hits());
   response->set_level_version(level->info().version);

@@ -33,6 +33,7 @@ grpc::Status ShuttingDown() { return {grpc::StatusCode::UNAVAILABLE, "server is 
 struct CorrectCall {
   DecodedFrame frame;
   std::shared_ptr<const level::Level> level;
+  std::unique_ptr<level::PosedLevel> posed;  // this call's parts (levels with parts only)
   Clock::time_point start;
   CountingGround counting;  // used when metrics are on
 };
@@ -185,7 +186,7 @@ class PlacementService::StreamReactor final
     const pb::PoseFrame& work = work_->frame();
     write_.set_frame_id(work.frame_id());
     level_ = service_->store_->Get(work.level_id());
-    core::Status status = level_ ? session_.Prepare(work)
+    core::Status status = level_ ? session_.Prepare(work, level_)
                                  : core::NotFound(fmt::format("level '{}' is not loaded",
                                                               level::QuoteInput(work.level_id())));
     if (!status.ok()) {
@@ -201,7 +202,7 @@ class PlacementService::StreamReactor final
       Write();
       return;
     }
-    const core::GroundQuery* ground = level_.get();
+    const core::GroundQuery* ground = &session_.ground();
     if (ServiceMetrics* metrics = service_->metrics_) {
       const auto tracked = static_cast<int64_t>(session_.character_count());
       if (tracked != tracked_) {
@@ -302,8 +303,17 @@ grpc::ServerUnaryReactor* PlacementService::Correct(grpc::CallbackServerContext*
     reactor->Finish(ToGrpcStatus(s));
     return reactor;
   }
+  if (call->level->has_parts() || !call->frame.parts.empty()) {
+    // Moving ground: this call's parts on a top level of its own; velocities as given.
+    call->posed = std::make_unique<level::PosedLevel>(call->level);
+    if (core::Status s = call->posed->SetParts(call->frame.parts, "parts"); !s.ok()) {
+      reactor->Finish(ToGrpcStatus(s));
+      return reactor;
+    }
+  }
   CorrectCall* raw = call.release();
-  const core::GroundQuery* ground = raw->level.get();
+  const core::GroundQuery* ground =
+      raw->posed ? static_cast<const core::GroundQuery*>(raw->posed.get()) : raw->level.get();
   if (metrics_ != nullptr) {
     raw->counting.Reset(ground);
     ground = &raw->counting;

@@ -272,6 +272,12 @@ void EncodeFoot(const core::FootOutput& f, pb::FootCorrection* out) {
     out->clear_plant_normal();
     out->set_plant_time_s(0.0f);
   }
+  out->set_ground_part_id(f.ground_part_id);
+  if (f.ground_part_id != 0) {
+    ToProto(f.ground_velocity_mps, out->mutable_ground_velocity());
+  } else {
+    out->clear_ground_velocity();
+  }
 }
 
 pb::SurfaceClass SurfaceToProto(core::SurfaceClass s) {
@@ -349,6 +355,23 @@ void EncodePacked(const DecodedFrame& d, pb::CorrectionFrame* out) {
   float* slope = Grow(p->mutable_slope_deg(), n);
   float* step = Grow(p->mutable_step_height_m(), n);
   uint32_t* ground_flags = Grow(p->mutable_ground_flags(), n);
+  // Moving ground: per-foot arrays only when some foot stands on a part (static levels pay none).
+  bool on_parts = false;
+  for (size_t i = 0; i < n && !on_parts; ++i) {
+    if (!d.characters[i].error.empty()) continue;
+    for (const core::FootOutput& f : d.outputs[i].feet) on_parts = on_parts || f.ground_part_id;
+  }
+  uint32_t* part_ids = nullptr;
+  float* ground_velocities = nullptr;
+  if (on_parts) {
+    part_ids = Grow(p->mutable_ground_part_ids(), total_feet);
+    ground_velocities = Grow(p->mutable_ground_velocities(), total_feet * 3);
+    std::fill_n(part_ids, total_feet, 0u);
+    std::fill_n(ground_velocities, total_feet * 3, 0.0f);
+  } else {
+    p->clear_ground_part_ids();
+    p->clear_ground_velocities();
+  }
   p->mutable_errors()->clear();
   size_t foot = 0;
   for (size_t i = 0; i < n; ++i) {
@@ -403,6 +426,12 @@ void EncodePacked(const DecodedFrame& d, pb::CorrectionFrame* out) {
       pl[1] = f.plant_point.y;
       pl[2] = f.plant_point.z;
       pl[3] = f.plant_time_s;
+      if (on_parts) {
+        part_ids[foot] = f.ground_part_id;
+        ground_velocities[foot * 3 + 0] = f.ground_velocity_mps.x;
+        ground_velocities[foot * 3 + 1] = f.ground_velocity_mps.y;
+        ground_velocities[foot * 3 + 2] = f.ground_velocity_mps.z;
+      }
       ++foot;
     }
   }
@@ -435,6 +464,54 @@ void ToProto(const level::LevelInfo& info, pb::LevelInfo* out) {
   out->set_build_ms(info.build_ms);
   out->mutable_layer_triangle_counts()->Assign(info.layer_triangle_counts.begin(),
                                                info.layer_triangle_counts.end());
+  out->set_part_count(static_cast<uint32_t>(info.part_ids.size()));
+  out->mutable_part_ids()->Assign(info.part_ids.begin(), info.part_ids.end());
+}
+
+core::StatusOr<std::vector<level::PartRule>> PartRulesFromProto(
+    const google::protobuf::RepeatedPtrField<pb::PartRule>& rules) {
+  std::vector<level::PartRule> out;
+  out.reserve(rules.size());
+  for (int i = 0; i < rules.size(); ++i) {
+    if (rules[i].part_id() == 0) {
+      return core::InvalidArgument(fmt::format("part_rules[{}].part_id is 0 (must be >= 1)", i));
+    }
+    if (rules[i].pattern().empty()) {
+      return core::InvalidArgument(fmt::format("part_rules[{}].pattern is empty", i));
+    }
+    out.push_back({rules[i].pattern(), rules[i].part_id()});
+  }
+  return out;
+}
+
+core::Status FromProto(const google::protobuf::RepeatedPtrField<pb::PartTransform>& parts,
+                       const char* prefix, std::vector<core::PartMotion>* out) {
+  out->resize(static_cast<size_t>(parts.size()));
+  for (int i = 0; i < parts.size(); ++i) {
+    const pb::PartTransform& in = parts[i];
+    const std::string name = fmt::format("{}[{}]", prefix, i);
+    if (in.part_id() == 0) {
+      return core::InvalidArgument(name + ".part_id is 0 (the static mesh is not a part)");
+    }
+    core::PartMotion& m = (*out)[static_cast<size_t>(i)];
+    m.part_id = in.part_id();
+    m.position = FromProto(in.position());
+    m.rotation = in.has_rotation() ? FromProto(in.rotation()) : glm::quat(1.0f, 0, 0, 0);
+    m.velocity_mps = FromProto(in.velocity());
+    m.angular_velocity_rps = FromProto(in.angular_velocity());
+    std::string e = CheckVec(m.position, std::numeric_limits<float>::max(), name + ".position");
+    if (e.empty()) {
+      e = CheckVec(m.velocity_mps, std::numeric_limits<float>::max(), name + ".velocity");
+    }
+    if (e.empty()) {
+      e = CheckVec(m.angular_velocity_rps, std::numeric_limits<float>::max(),
+                   name + ".angular_velocity");
+    }
+    if (e.empty()) e = CheckQuat(m.rotation, 1e-2f, name + ".rotation");
+    if (!e.empty()) return core::InvalidArgument(e);
+    m.rotation = glm::normalize(m.rotation);
+  }
+  return core::Status::Ok();
 }
 
 core::StatusOr<std::vector<level::LayerRule>> FromProto(
@@ -584,6 +661,7 @@ void ToProto(const core::GroundHit& hit, pb::RayHit* out) {
   ToProto(hit.normal, out->mutable_normal());
   out->set_layer(hit.layer);
   out->set_triangle_index(hit.triangle_index);
+  out->set_part_id(hit.part_id);
 }
 
 core::Status DecodeFrame(const pb::PoseFrame& frame, const core::SolverSettings& base_settings,
@@ -598,6 +676,13 @@ core::Status DecodeFrame(const pb::PoseFrame& frame, const core::SolverSettings&
   if (frame.has_settings()) {
     core::Status s = ApplySettings(frame.settings(), "settings.", &d->settings);
     if (!s.ok()) return s;
+  }
+  if (core::Status s = FromProto(frame.parts(), "parts", &d->parts); !s.ok()) return s;
+  d->parts_velocity_given.resize(d->parts.size());
+  for (size_t i = 0; i < d->parts.size(); ++i) {
+    const pb::PartTransform& in = frame.parts(static_cast<int>(i));
+    d->parts_velocity_given[i] =
+        static_cast<uint8_t>((in.has_velocity() ? 1 : 0) | (in.has_angular_velocity() ? 2 : 0));
   }
   d->packed = frame.has_packed();
   const size_t count = d->packed ? frame.packed().character_ids_size() : frame.characters_size();

@@ -35,6 +35,16 @@ void ToProto(const level::LevelInfo& info, pb::LevelInfo* out);
 core::StatusOr<std::vector<level::LayerRule>> FromProto(
     const google::protobuf::RepeatedPtrField<pb::LayerRule>& rules);
 
+// Part rules of LoadLevel: INVALID_ARGUMENT "part_rules[1].part_id is 0 (must be >= 1)".
+core::StatusOr<std::vector<level::PartRule>> PartRulesFromProto(
+    const google::protobuf::RepeatedPtrField<pb::PartRule>& rules);
+
+// Part transforms (PoseFrame.parts, RaycastRequest.parts), validated: finite, a non-zero
+// rotation (unset = identity; normalized), part_id >= 1 ("parts[2].part_id is 0"). Velocities
+// unset are zero here (a stream derives them: Session). `prefix` names the field.
+core::Status FromProto(const google::protobuf::RepeatedPtrField<pb::PartTransform>& parts,
+                       const char* prefix, std::vector<core::PartMotion>* out);
+
 // Applies the fields that are set in `proto` on top of `*settings`, then validates the result
 // (`prefix` names the field path in messages, e.g. "characters[3].settings.").
 core::Status ApplySettings(const pb::SolverSettings& proto, const char* prefix,
@@ -63,6 +73,10 @@ struct DecodedFrame {
   std::vector<core::FootInput> feet;
   std::vector<DecodedCharacter> characters;
   std::vector<core::SolverSettings> overrides;
+  // PoseFrame.parts, validated (ids not yet checked against the level); per part: bit 0 velocity
+  // given, bit 1 angular_velocity given.
+  std::vector<core::PartMotion> parts;
+  std::vector<uint8_t> parts_velocity_given;
   // Outputs, one per character (filled by the solver; reused across frames).
   std::vector<core::CharacterOutput> outputs;
 };

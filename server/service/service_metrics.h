@@ -114,6 +114,9 @@ class CountingGround final : public core::GroundQuery {
     rays_.fetch_add(rays.size(), std::memory_order_relaxed);
     inner_->CastRays(rays, hits);
   }
+  const core::PartMotion* FindPart(uint32_t part_id) const override {
+    return inner_->FindPart(part_id);
+  }
   uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }
 
  private:

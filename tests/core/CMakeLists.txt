@@ -5,6 +5,7 @@ footfall_add_test(footfall_core_tests
     continuity_test.cc
     foot_algorithms_test.cc
     foot_lock_test.cc
+    moving_ground_test.cc
     foot_rotation_test.cc
     footprint_test.cc
     ground_probe_test.cc

@@ -119,8 +119,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   pb::CorrectionFrame answer;
   for (std::string_view record : fuzz::SplitRecords(data, size, 8)) {
     if (!frame.ParseFromArray(record.data(), static_cast<int>(record.size()))) continue;
-    if (core::Status s = session.Prepare(frame); s.ok()) {
-      service::SolveCharacters(*fixture.level, session.states(), 0,
+    if (core::Status s = session.Prepare(frame, fixture.level); s.ok()) {
+      service::SolveCharacters(session.ground(), session.states(), 0,
                                session.frame().characters.size(), &session.frame());
       service::EncodeCorrections(session.frame(), &answer);
       RequireFinite(answer);
