@@ -111,6 +111,17 @@ Vec3 DirectionFromCanonical(EngineFrame frame, const Vec3& d) {
   return Backward(MappingOf(frame), d);
 }
 
+Vec3 AngularVelocityToCanonical(EngineFrame frame, const Vec3& w) {
+  const Mapping& m = MappingOf(frame);
+  const Vec3 v = Forward(m, w);
+  return {m.det * v.x, m.det * v.y, m.det * v.z};
+}
+Vec3 AngularVelocityFromCanonical(EngineFrame frame, const Vec3& w) {
+  const Mapping& m = MappingOf(frame);
+  const Vec3 v = Backward(m, w);
+  return {m.det * v.x, m.det * v.y, m.det * v.z};
+}
+
 Quat RotationToCanonical(EngineFrame frame, const Quat& q) {
   const Mapping& m = MappingOf(frame);
   const Vec3 v = Forward(m, Vec3{q.x, q.y, q.z});

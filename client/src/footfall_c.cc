@@ -31,6 +31,8 @@ struct ff_session {
   footfall::CorrectionFrame correct_answer;
   mutable std::mutex answer_mutex;
   footfall::CorrectionFrame answer;  // the answer last handed out (for character errors)
+  std::mutex parts_mutex;
+  std::vector<footfall::PartTransform> parts;  // ff_session_set_parts: for the next frame
 };
 
 namespace {
@@ -56,6 +58,13 @@ footfall::Vec3 FromC(ff_vec3 v) { return {v.x, v.y, v.z}; }
 footfall::Quat FromC(ff_quat q) { return {q.x, q.y, q.z, q.w}; }
 ff_vec3 ToC(const footfall::Vec3& v) { return {v.x, v.y, v.z}; }
 ff_quat ToC(const footfall::Quat& q) { return {q.x, q.y, q.z, q.w}; }
+
+// Moves the parts set by ff_session_set_parts into `frame` (sent once).
+void TakeParts(ff_session* session, footfall::PoseFrame* frame) {
+  std::lock_guard lock(session->parts_mutex);
+  frame->parts.swap(session->parts);
+  session->parts.clear();
+}
 
 void CopyString(const std::string& from, char* to, size_t size) {
   if (!to || size == 0) return;
@@ -397,6 +406,13 @@ ff_status ff_client_upload_mesh(ff_client* client, const char* level_id, ff_engi
 
 ff_status ff_client_upload_meshes(ff_client* client, const char* level_id, ff_engine_frame frame,
                                   const ff_mesh* meshes, size_t count, ff_level_info* info) {
+  return ff_client_upload_part_meshes(client, level_id, frame, meshes, nullptr, count, info);
+}
+
+ff_status ff_client_upload_part_meshes(ff_client* client, const char* level_id,
+                                       ff_engine_frame frame, const ff_mesh* meshes,
+                                       const uint32_t* part_ids, size_t count,
+                                       ff_level_info* info) {
   if (!client) return FF_INVALID_ARGUMENT;
   try {
     if (!level_id || !ValidFrame(frame) || (count > 0 && !meshes)) {
@@ -416,6 +432,7 @@ ff_status ff_client_upload_meshes(ff_client* client, const char* level_id, ff_en
       mesh.layer = in.layer;
       mesh.positions.assign(in.positions, in.positions + in.position_float_count);
       mesh.indices.assign(in.indices, in.indices + in.index_count);
+      mesh.part_id = part_ids != nullptr ? part_ids[i] : 0u;
     }
     auto result = client->client->UploadLevel(request, FromC(frame));
     if (result.ok() && info) ToLevelInfo(*result, info);
@@ -546,6 +563,7 @@ ff_status ff_session_submit(ff_session* session, const ff_frame_header* header,
                     &error)) {
       return Fail(session, FF_INVALID_ARGUMENT, std::move(error));
     }
+    TakeParts(session, &session->submit_frame);
     const uint64_t id = session->session->Submit(session->submit_frame);
     if (frame_id) *frame_id = id;
     return FF_OK;
@@ -589,6 +607,7 @@ ff_status ff_session_correct(ff_session* session, const ff_frame_header* header,
                     &error)) {
       return Fail(session, FF_INVALID_ARGUMENT, std::move(error));
     }
+    TakeParts(session, &session->correct_frame);
     footfall::CorrectionFrame& answer = session->correct_answer;
     const footfall::Status status = session->session->Correct(
         session->correct_frame, std::chrono::milliseconds(std::max<int32_t>(timeout_ms, 0)),
@@ -611,6 +630,44 @@ ff_status ff_session_correct(ff_session* session, const ff_frame_header* header,
   } catch (...) {
     return FF_INTERNAL;
   }
+}
+
+ff_status ff_session_set_parts(ff_session* session, const ff_part_transform* parts,
+                               size_t count) {
+  if (!session || (!parts && count > 0)) return FF_INVALID_ARGUMENT;
+  try {
+    std::lock_guard lock(session->parts_mutex);
+    session->parts.resize(count);
+    for (size_t i = 0; i < count; ++i) {
+      const ff_part_transform& in = parts[i];
+      footfall::PartTransform& out = session->parts[i];
+      out.part_id = in.part_id;
+      out.position = FromC(in.position);
+      out.rotation = FromC(in.rotation);
+      out.velocity = in.has_velocity ? std::optional(FromC(in.velocity)) : std::nullopt;
+      out.angular_velocity =
+          in.has_angular_velocity ? std::optional(FromC(in.angular_velocity)) : std::nullopt;
+    }
+    return FF_OK;
+  } catch (...) {
+    return FF_INTERNAL;
+  }
+}
+
+ff_status ff_session_ground_motion(ff_session* session, size_t foot_index, uint32_t* part_id,
+                                   ff_vec3* velocity) {
+  if (!session) return FF_INVALID_ARGUMENT;
+  std::lock_guard lock(session->answer_mutex);
+  size_t index = foot_index;
+  for (const footfall::CharacterCorrection& c : session->answer.characters) {
+    if (index < c.feet.size()) {
+      if (part_id) *part_id = c.feet[index].ground_part_id;
+      if (velocity) *velocity = ToC(c.feet[index].ground_velocity);
+      return FF_OK;
+    }
+    index -= c.feet.size();
+  }
+  return FF_OUT_OF_RANGE;
 }
 
 size_t ff_session_character_error(ff_session* session, size_t index, char* buffer, size_t size) {

@@ -169,6 +169,8 @@ void DecodeFoot(const pb::FootCorrection& in, const Frame& f, FootCorrection* ou
   out->plant_point = f.PosBack(Get(in.plant_point()));
   out->plant_normal = f.DirBack(Get(in.plant_normal()));
   out->plant_time_s = in.plant_time_s();
+  out->ground_part_id = in.ground_part_id();
+  out->ground_velocity = f.PosBack(Get(in.ground_velocity()));  // a velocity: like a position
 }
 
 void DecodeGround(const pb::GroundProbe& in, const Frame& f, GroundProbe* out) {
@@ -266,6 +268,15 @@ Status DecodePacked(const pb::PackedCorrections& p, const Frame& f,
         fc.plant_point = Vec3{};
         fc.plant_time_s = 0.0f;
       }
+      const int fi = static_cast<int>(foot + k);
+      if (p.ground_part_ids_size() > fi && p.ground_velocities_size() >= 3 * (fi + 1)) {
+        fc.ground_part_id = p.ground_part_ids(fi);
+        const float* v = p.ground_velocities().data() + 3 * fi;
+        fc.ground_velocity = f.PosBack({v[0], v[1], v[2]});
+      } else {
+        fc.ground_part_id = 0;
+        fc.ground_velocity = Vec3{};
+      }
     }
     foot += feet_counts[i];
   }
@@ -345,6 +356,19 @@ void EncodePoseFrame(const PoseFrame& frame, EngineFrame engine_frame, bool pack
     out->clear_settings();
   }
   const Frame f{engine_frame};
+  out->clear_parts();
+  for (const PartTransform& part : frame.parts) {
+    pb::PartTransform* pp = out->add_parts();
+    pp->set_part_id(part.part_id);
+    Set(f.Pos(part.position), pp->mutable_position());
+    // A part's rotation is an operator on its (converted) mesh, not a model orientation.
+    Set(RotationToCanonical(engine_frame, part.rotation), pp->mutable_rotation());
+    if (part.velocity) Set(f.Pos(*part.velocity), pp->mutable_velocity());
+    if (part.angular_velocity) {
+      Set(AngularVelocityToCanonical(engine_frame, *part.angular_velocity),
+          pp->mutable_angular_velocity());
+    }
+  }
   if (packed) {
     EncodePacked(frame, f, out);
   } else {
@@ -378,6 +402,7 @@ void FromProto(const pb::LevelInfo& in, LevelInfo* out) {
   out->build_ms = in.build_ms();
   out->layer_triangle_counts.assign(in.layer_triangle_counts().begin(),
                                     in.layer_triangle_counts().end());
+  out->part_ids.assign(in.part_ids().begin(), in.part_ids().end());
 }
 
 void ToProto(const std::vector<LayerRule>& rules,
@@ -414,6 +439,7 @@ void FromProto(const pb::RayHit& hit, EngineFrame engine_frame, RayHit* out) {
   out->normal = DirectionFromCanonical(engine_frame, Get(hit.normal()));
   out->layer = hit.layer();
   out->triangle_index = hit.triangle_index();
+  out->part_id = hit.part_id();
 }
 
 Status ValidateMesh(const Mesh& mesh, size_t mesh_index) {
@@ -455,6 +481,7 @@ void EncodeMeshChunk(const Mesh& mesh, size_t first_triangle, size_t triangle_co
   out->Clear();
   out->set_name(mesh.name);
   if (mesh.layer) out->set_layer(*mesh.layer);
+  out->set_part_id(mesh.part_id);
   const bool mirrored = IsMirrored(engine_frame);
   out->mutable_indices()->Reserve(static_cast<int>(triangle_count * 3));
   uint32_t next = 0;

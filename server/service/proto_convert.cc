@@ -617,6 +617,7 @@ core::Status AppendMeshChunk(const pb::MeshChunk& chunk, size_t chunk_index,
   group.first_triangle = static_cast<uint32_t>(mesh->triangle_count());
   group.triangle_count = static_cast<uint32_t>(chunk.indices_size() / 3);
   group.explicit_layer = chunk.has_layer() ? static_cast<int32_t>(chunk.layer()) : -1;
+  group.part_id = chunk.part_id();
   mesh->positions.insert(mesh->positions.end(), chunk.positions().begin(), chunk.positions().end());
   // No exact reserve here: growing by each chunk's size would reallocate on every chunk
   // (quadratic copying); push_back grows geometrically.

@@ -34,7 +34,7 @@ add_test(NAME bench.solver_smoke
          COMMAND footfall_solver_benchmark --benchmark_min_time=0.01)
 set_tests_properties(bench.solver_smoke PROPERTIES LABELS bench TIMEOUT 300)
 
-add_executable(footfall-bench bench_main.cc bullet_scene.cc machine_info.cc)
+add_executable(footfall-bench bench_main.cc bullet_scene.cc machine_info.cc moving_bench.cc)
 footfall_warnings(footfall-bench)
 target_compile_definitions(footfall-bench PRIVATE FOOTFALL_DATA_DIR="${FOOTFALL_DATA_DIR}")
 target_include_directories(footfall-bench SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})

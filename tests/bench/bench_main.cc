@@ -10,6 +10,8 @@
 //   embree, bullet  the same foot rays on the same mesh: rtcIntersect1, rtcIntersect8 packets,
 //                   Bullet's btCollisionWorld::rayTest on a btBvhTriangleMeshShape
 //   level_build     generated terrains of 10k .. 4M triangles: build time and resident memory
+//   moving          moving ground: 100 parts recommitted + 1,000 characters solved, against the
+//                   same frame on static ground; the memory of a level with 1,000 parts
 //   machine         CPU, cores, library versions
 // Rates are medians of repeated passes; latencies are percentiles of every round trip. The
 // process exits 1 when any frame was not answered cleanly (the smoke test relies on it).
@@ -55,6 +57,7 @@
 #include "tests/bench/echo_server.h"
 #include "tests/bench/latency_stats.h"
 #include "tests/bench/machine_info.h"
+#include "tests/bench/moving_bench.h"
 #include "tests/bench/pose_frames.h"
 #include "tests/bench/raw_embree.h"
 #include "tests/bench/terrain.h"
@@ -1105,6 +1108,12 @@ int Run(const Options& options) {
     }
   }
 
+  MovingFigures moving;
+  if (options.Runs("moving")) {
+    std::fprintf(stderr, "moving ground ...\n");
+    moving = MeasureMoving(options.quick);
+  }
+
   // ---- table
   const SolverFigures* toes1 = nullptr;
   for (const SolverFigures& s : solver) {
@@ -1167,6 +1176,21 @@ int Run(const Options& options) {
                b.characters, form, b.rtt.p50_us, b.rtt.p90_us, b.rtt.p99_us, b.rtt.max_us,
                Rate(b.feet_per_s), b.server_time_us_p50, b.echo_rtt.p50_us, b.request_bytes,
                b.answer_bytes);
+  }
+  if (moving.characters > 0) {
+    fmt::print(
+        "\nmoving ground (one frame, thread CPU time, medians): {} characters on {} parts, "
+        "{} moving\n",
+        moving.characters, moving.parts, moving.parts);
+    fmt::print("  static ground frame {:9.0f} us\n", moving.static_frame_us);
+    fmt::print(
+        "  moving ground frame {:9.0f} us  (of which {:.0f} us: {} transforms + top-level "
+        "commit)   moving/static {:.2f}x (target <= 1.3)\n",
+        moving.moving_frame_us, moving.recommit_us, moving.parts, moving.moving_over_static);
+    fmt::print(
+        "  level of 1,000 parts: {} bytes ({} bytes with the same triangles static); one "
+        "stream's top level of them: {} bytes\n",
+        moving.parts_level_bytes, moving.static_level_bytes, moving.posed_top_level_bytes);
   }
   fmt::print(
       "\nsolver (in-process, CPU time)   feet/s  rays/foot  solver rays/s  raw Embree rays/s  "
@@ -1372,6 +1396,15 @@ int Run(const Options& options) {
       details["frame_split_1000_characters"].push_back(
           {{"probes", p.probes}, {"inline_us", p.inline_us}, {"worker_pool_us", p.pool_us}});
     }
+    details["moving"] = {{"parts", moving.parts},
+                         {"characters", moving.characters},
+                         {"static_frame_us", moving.static_frame_us},
+                         {"moving_frame_us", moving.moving_frame_us},
+                         {"recommit_us", moving.recommit_us},
+                         {"moving_over_static", moving.moving_over_static},
+                         {"thousand_parts_level_bytes", moving.parts_level_bytes},
+                         {"thousand_static_level_bytes", moving.static_level_bytes},
+                         {"thousand_parts_top_level_bytes", moving.posed_top_level_bytes}};
     details["errors"] = network.errors;
     details["observe"] = {{"batch_characters", kObserveBatch},
                           {"scrapes", observe_figures.scrapes},
@@ -1413,7 +1446,7 @@ int main(int argc, char** argv) {
                  "interleaved rounds of the observe section (metrics and viewer cost)")
       ->capture_default_str();
   app.add_option("--only", options.only, "run only these sections (for profiling)")
-      ->check(CLI::IsMember({"rays", "solver", "codec", "network", "build", "observe"}))
+      ->check(CLI::IsMember({"rays", "solver", "codec", "network", "build", "observe", "moving"}))
       ->delimiter(',');
   app.add_option("--server-threads", options.server_threads,
                  "server worker threads (0 = hardware concurrency)");

@@ -178,10 +178,12 @@ TEST(MovingGroundTest, StatelessAnswerGivesTheGroundVelocityAtTheContactPoint) {
   const core::FootOutput& o = out.feet[0];
   ASSERT_TRUE(o.grounded);
   EXPECT_EQ(o.ground_part_id, kPart);
-  // w x r at 3 m from the axis: 30 deg/s * 3 m, horizontal, perpendicular to r.
-  EXPECT_NEAR(glm::length(o.ground_velocity_mps), 30.0f * kRadPerDeg * 3.0f, 0.02f);
-  EXPECT_NEAR(o.ground_velocity_mps.y, 0.0f, 1e-5f);
+  // w x r at the ground point (under the toe base, ~3.1 m from the axis): 30 deg/s * |r|,
+  // horizontal, perpendicular to r.
   const glm::vec3 r(o.ground_point.x, 0.0f, o.ground_point.z);
+  EXPECT_GT(glm::length(r), 3.0f);
+  EXPECT_NEAR(glm::length(o.ground_velocity_mps), 30.0f * kRadPerDeg * glm::length(r), 1e-3f);
+  EXPECT_NEAR(o.ground_velocity_mps.y, 0.0f, 1e-5f);
   EXPECT_NEAR(glm::dot(glm::normalize(r), o.ground_velocity_mps), 0.0f, 1e-3f);
 }
 

@@ -7,6 +7,15 @@ footfall_add_test(footfall_e2e_tests
   LABELS client)
 add_dependencies(footfall_e2e_tests footfall-server footfall-demo)
 
+# Moving ground (issue 14): the elevator, turntable, walkway and rolling deck scenarios and their
+# targets (slide p95 < 1 cm relative to the part, no penetration > 1 cm, float < 1%), and the
+# engine frames' part transforms and ground velocities.
+footfall_add_test(footfall_moving_ground_tests
+  SOURCES moving_ground_e2e_test.cc
+  LIBS footfall::client
+  LABELS client replay)
+add_dependencies(footfall_moving_ground_tests footfall-server)
+
 # The fault tests embed a server in the same process: they link the static build of the client
 # (the shared one carries its own copy of the generated protos).
 footfall_add_test(footfall_e2e_fault_tests

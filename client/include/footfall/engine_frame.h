@@ -89,6 +89,9 @@ FOOTFALL_API Vec3 DirectionFromCanonical(EngineFrame frame, const Vec3& d);
 // Rotation operators: q_c = (det(M) M v, w) (see the header comment).
 FOOTFALL_API Quat RotationToCanonical(EngineFrame frame, const Quat& q);
 FOOTFALL_API Quat RotationFromCanonical(EngineFrame frame, const Quat& q);
+// Angular velocities (axial vectors, rad/s, never scaled): w_c = det(M) M w_e.
+FOOTFALL_API Vec3 AngularVelocityToCanonical(EngineFrame frame, const Vec3& w);
+FOOTFALL_API Vec3 AngularVelocityFromCanonical(EngineFrame frame, const Vec3& w);
 // Orientations of characters and feet (model axes follow the engine's convention).
 FOOTFALL_API Quat OrientationToCanonical(EngineFrame frame, const Quat& q);
 FOOTFALL_API Quat OrientationFromCanonical(EngineFrame frame, const Quat& q);

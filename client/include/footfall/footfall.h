@@ -188,6 +188,12 @@ typedef struct ff_mesh {
 FOOTFALL_API ff_status ff_client_upload_meshes(ff_client* client, const char* level_id,
                                                ff_engine_frame frame, const ff_mesh* meshes,
                                                size_t count, ff_level_info* info);
+/* The same with movable parts (additive to ABI 2): part_ids[i] is meshes[i]'s part (0 = static;
+ * a part's positions are its local frame, see ff_part_transform); NULL = all static. */
+FOOTFALL_API ff_status ff_client_upload_part_meshes(ff_client* client, const char* level_id,
+                                                    ff_engine_frame frame, const ff_mesh* meshes,
+                                                    const uint32_t* part_ids, size_t count,
+                                                    ff_level_info* info);
 FOOTFALL_API ff_status ff_client_unload_level(ff_client* client, const char* level_id);
 /* Writes up to `capacity` levels to `levels` and the number loaded to *count (may exceed
  * capacity: call again with more room). */
@@ -414,6 +420,32 @@ FOOTFALL_API ff_status ff_session_correct(
     size_t character_count, const ff_foot_pose* feet, size_t foot_count, int32_t timeout_ms,
     ff_correction_info* info, ff_character_correction* out_characters, size_t character_capacity,
     ff_foot_correction* out_feet, size_t foot_capacity);
+
+/* Moving ground (additive: no struct of ABI 2 changed). Where a movable part of the level (an
+ * uploaded mesh with a part id) stands, in the session's frame: the transform from the part's
+ * mesh (as uploaded) to world. */
+typedef struct ff_part_transform {
+  uint32_t part_id;  /* >= 1 */
+  ff_vec3 position;  /* the part's origin, world */
+  ff_quat rotation;  /* world rotation, local -> world */
+  int has_velocity;  /* 0: derived by the server from the last transform and time_s */
+  ff_vec3 velocity;  /* of the origin, world, length unit per second */
+  int has_angular_velocity;
+  ff_vec3 angular_velocity; /* world, radians per second, the frame's axes */
+} ff_part_transform;
+
+/* The parts that moved: sent with the next frame submitted (ff_session_submit or
+ * ff_session_correct), once; the stream keeps each part's last transform. A later call before
+ * that frame replaces the set. */
+FOOTFALL_API ff_status ff_session_set_parts(ff_session* session, const ff_part_transform* parts,
+                                            size_t count);
+
+/* Of foot `foot_index` (index into the answer's feet, as in ff_session_latest): the movable part
+ * it stands on (0: static ground) and the ground's velocity at its contact point, in the session's
+ * frame (length unit per second): what the character controller carries. Reads the answer last
+ * returned by ff_session_latest or ff_session_correct. FF_OUT_OF_RANGE past its feet. */
+FOOTFALL_API ff_status ff_session_ground_motion(ff_session* session, size_t foot_index,
+                                                uint32_t* part_id, ff_vec3* velocity);
 
 /* Copies the error of character `index` of the answer last returned by ff_session_latest or
  * ff_session_correct into `buffer` (NUL-terminated, truncated); returns its full length, 0 when

@@ -110,6 +110,19 @@ struct CharacterPose {
   std::optional<SolverSettings> settings;
 };
 
+// Where a movable part of the level (an elevator, a platform, a deck: MeshChunk part_id, see
+// Mesh::part_id) stands this frame, in the engine's frame: the transform that takes the part's
+// mesh (as uploaded, in its local frame) to world. Parts never given one stand at identity.
+struct PartTransform {
+  uint32_t part_id = 0;  // >= 1
+  Vec3 position;         // the part's origin, world position
+  Quat rotation;         // world rotation (local -> world)
+  // World, length unit per second, of the origin; unset: derived by the server on a stream.
+  std::optional<Vec3> velocity;
+  // World, radians per second about the origin (engine axes and handedness); unset: derived.
+  std::optional<Vec3> angular_velocity;
+};
+
 // All characters of one engine frame.
 struct PoseFrame {
   std::string level_id;  // empty: the Session's SessionOptions::level_id
@@ -122,6 +135,8 @@ struct PoseFrame {
   // and are dropped, leaving the last accepted set in force.
   std::optional<SolverSettings> settings;
   std::vector<CharacterPose> characters;
+  // The parts that moved since the last frame (a stream keeps the last transform of each).
+  std::vector<PartTransform> parts;
 };
 
 // One corrected foot: what to hand to the engine's IK.
@@ -140,6 +155,9 @@ struct FootCorrection {
   Vec3 plant_point;              // world position (packed answers: set when plant_predicted)
   Vec3 plant_normal;             // world, unit (absent from packed answers: then (0, 0, 0))
   float plant_time_s = 0.0f;     // seconds until the predicted plant
+  uint32_t ground_part_id = 0;   // the movable part the foot stands on (0: static ground)
+  Vec3 ground_velocity;          // of the ground at ground_point, world, length unit per second:
+                                 // what the character controller carries (zero on static ground)
 };
 
 // What lies under and ahead of a character's capsule, on the body layers.
@@ -187,6 +205,7 @@ struct LevelInfo {
   uint64_t memory_bytes = 0;
   double build_ms = 0.0;                        // milliseconds to parse and build
   std::vector<uint64_t> layer_triangle_counts;  // entry i: triangles on layer i
+  std::vector<uint32_t> part_ids;               // movable parts, increasing (empty: static)
 };
 
 // Maps names in a level file (or MeshChunk names) to a layer: shell glob, first match wins.
@@ -208,6 +227,9 @@ struct Mesh {
   std::optional<uint32_t> layer;  // 0..31; unset: layer rules on `name`, else 0
   std::vector<float> positions;   // x y z per vertex, world, in the request's frame and unit
   std::vector<uint32_t> indices;  // three per triangle, into this mesh's vertices
+  // Movable part (0 = static). A part's positions are in its local frame (PartTransform moves
+  // it); meshes with one part id form that part.
+  uint32_t part_id = 0;
 };
 
 struct UploadLevelRequest {
@@ -230,6 +252,7 @@ struct RayHit {
   Vec3 normal;              // world, unit, facing the ray's origin
   uint32_t layer = 0;
   uint32_t triangle_index = 0;  // in the level, in load order
+  uint32_t part_id = 0;         // the movable part hit (0: static)
 };
 
 struct RaycastResult {
