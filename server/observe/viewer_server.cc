@@ -191,10 +191,10 @@ int ViewerServer::HandleLevels(mg_connection* conn, void* data) {
   for (const level::LevelInfo& info : self->server_->levels().List()) {
     json += fmt::format(
         "{}{{\"id\":{},\"version\":{},\"triangles\":{},\"vertices\":{},\"bounds_min\":[{},{},{}],"
-        "\"bounds_max\":[{},{},{}]}}",
+        "\"bounds_max\":[{},{},{}],\"parts\":{}}}",
         first ? "" : ",", JsonString(info.level_id), info.version, info.triangle_count,
         info.vertex_count, info.bounds_min.x, info.bounds_min.y, info.bounds_min.z,
-        info.bounds_max.x, info.bounds_max.y, info.bounds_max.z);
+        info.bounds_max.x, info.bounds_max.y, info.bounds_max.z, info.part_ids.size());
     first = false;
   }
   Send(conn, 200, "application/json", json + "]");

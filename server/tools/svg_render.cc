@@ -642,8 +642,13 @@ std::string RenderLevelSvg(const level::Level& level, const RenderOptions& optio
   const float out_height = out_width * height / width;
 
   char triangles[64];
-  std::snprintf(triangles, sizeof(triangles), "%llu triangles",
-                static_cast<unsigned long long>(info.triangle_count));
+  if (info.part_ids.empty()) {
+    std::snprintf(triangles, sizeof(triangles), "%llu triangles",
+                  static_cast<unsigned long long>(info.triangle_count));
+  } else {  // parts are drawn where they were loaded (identity)
+    std::snprintf(triangles, sizeof(triangles), "%llu triangles, %zu movable parts",
+                  static_cast<unsigned long long>(info.triangle_count), info.part_ids.size());
+  }
   std::string svg = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
   svg += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + Num(out_width) + "\" height=\"" +
          Num(out_height) + "\" viewBox=\"0 0 " + Num(width) + " " + Num(height) +
