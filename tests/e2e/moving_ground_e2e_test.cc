@@ -41,6 +41,11 @@ Quat AxisAngle(const Vec3& unit_axis, float angle_rad) {
   return {unit_axis.x * s, unit_axis.y * s, unit_axis.z * s, std::cos(angle_rad / 2)};
 }
 Quat Conjugate(const Quat& q) { return {-q.x, -q.y, -q.z, q.w}; }
+// The twist of `q` about +Y (its yaw), unit.
+Quat YawOf(const Quat& q) {
+  const float n = std::sqrt(q.y * q.y + q.w * q.w);
+  return n > 0.0f ? Quat{0.0f, q.y / n, 0.0f, q.w / n} : Quat{};
+}
 
 // A static floor at y = -1 and the platform (part 1): an 8 x 8 m square at y = 0 of its frame.
 UploadLevelRequest PlatformLevel(const std::string& id) {
@@ -155,7 +160,7 @@ RideReport RunScenario(Client* client, const std::string& level, MotionAt motion
     float max_slide = 0.0f;
   };
   Stance stances[2];
-  const Quat facing = kFacingPlusX;  // model forward +Z turned to... kept: feet face +X
+  const Quat facing = kFacingPlusX;  // the character faces +X of the part
   const int frames = static_cast<int>(total_s / kDt);
   for (int i = 0; i < frames; ++i) {
     const double t = i * kDt;
@@ -163,9 +168,13 @@ RideReport RunScenario(Client* client, const std::string& level, MotionAt motion
     PoseFrame frame;
     frame.time_s = t;
     frame.parts.push_back(part);
+    // The engine carries the character's capsule with the ground under it and turns it with the
+    // part's yaw only (a capsule stays upright, as Unreal's based movement and Unity's character
+    // controllers keep it): the animation is upright around a root that rides the part.
+    const Quat yaw = YawOf(part.rotation);
     CharacterPose& c = frame.characters.emplace_back();
     c.character_id = 7;
-    c.root_rotation = Multiply(part.rotation, facing);
+    c.root_rotation = Multiply(yaw, facing);
     const double walk = std::max(0.0, t - stand_s);
     const Vec3 root_local = Add(start_local, {0.0f, 0.0f, static_cast<float>(walk)});
     c.root_position = ToWorld(part, root_local);
@@ -176,9 +185,11 @@ RideReport RunScenario(Client* client, const std::string& level, MotionAt motion
     for (float side : {-0.1f, 0.1f}) {
       const LocalFoot lf = FootAt(start_local, side, t, stand_s);
       FootPose& foot = c.feet.emplace_back();
-      foot.ankle_position = ToWorld(part, lf.ankle);
+      // The animated ankle relative to the root, upright, turned with the part's yaw.
+      foot.ankle_position = Add(c.root_position, Rotate(yaw, Sub(lf.ankle, root_local)));
       foot.ankle_rotation = c.root_rotation;
-      foot.toe_position = ToWorld(part, Add(lf.ankle, Rotate(facing, {0.0f, -0.05f, 0.13f})));
+      foot.toe_position =
+          Add(foot.ankle_position, Rotate(c.root_rotation, {0.0f, -0.05f, 0.13f}));
       foot.contact_weight = lf.contact;
     }
     CorrectionFrame answer;
