@@ -105,7 +105,7 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
     plane.point =
         glm::vec3(reference.x, PlaneHeightAt(hits[0].point, plane.normal, reference), reference.z);
     plane.layer = hits[0].layer;
-    plane.part = hits[0].part;
+    plane.part_id = hits[0].part_id;
     return plane;
   }
   constexpr size_t kMaxHits = 16;
@@ -183,7 +183,7 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
       reference_index >= 0 && static_cast<size_t>(reference_index) < n && selected[reference_index];
   const GroundHit& supporting = reference_supports ? hits[reference_index] : hits[seed];
   plane.layer = supporting.layer;
-  plane.part = supporting.part;
+  plane.part_id = supporting.part_id;
   return plane;
 }
 

@@ -53,7 +53,7 @@ struct SupportPlane {
   glm::vec3 point{0.0f};         // on the plane, vertically under/over the reference point
   glm::vec3 normal{0, 1.0f, 0};  // unit, normal.y > 0 (not tilt-clamped)
   uint32_t layer = 0;            // of the reference hit when it supports, else the seed hit
-  const PartMotion* part = nullptr;  // the movable part of that hit (null: static ground)
+  uint32_t part_id = 0;          // the movable part of that hit (0: static ground)
   uint32_t support_count = 0;    // hits on the chosen plane
   uint32_t hit_count = 0;        // usable hits in all
   bool other_surfaces = false;   // some usable hit lies off the chosen plane (a step, a riser)

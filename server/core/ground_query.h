@@ -38,21 +38,21 @@ struct PartMotion {
 // The nearest hit of a ray, or a miss (`hit == false`, other fields unspecified).
 struct GroundHit {
   bool hit = false;
-  float distance_m = 0.0f;          // meters from the origin along the unit direction
-  glm::vec3 point{0.0f};            // world space, meters
-  glm::vec3 normal{0.0f, 1.0f, 0};  // world space, unit, facing the ray (dot(normal, dir) <= 0)
-  uint32_t layer = 0;               // 0..31
-  uint32_t triangle_index = 0;      // in the level's load order
   // The ray hit the side the triangle's geometric normal (its winding) faces: dot(geometric
   // normal, direction) < 0. With consistent outward winding a back-face hit (false) means the
   // ray is inside a solid, leaving it. Inverted or mixed winding makes it meaningless, so the
   // solver never refuses ground for a back face; it uses the flag only to see through a slab it
   // has already rejected as a ceiling. Implementations that cannot tell leave it true.
+  // (Next to `hit`: the struct stays 44 bytes with part_id, as the solver copies many.)
   bool front_face = true;
-  // The movable part hit: its id (0 = the static mesh) and its motion this frame (null on static
-  // ground; valid as long as the GroundQuery that answered).
+  float distance_m = 0.0f;          // meters from the origin along the unit direction
+  glm::vec3 point{0.0f};            // world space, meters
+  glm::vec3 normal{0.0f, 1.0f, 0};  // world space, unit, facing the ray (dot(normal, dir) <= 0)
+  uint32_t layer = 0;               // 0..31
+  uint32_t triangle_index = 0;      // in the level's load order
+  // The movable part hit (0 = the static mesh); its transform and velocities this frame are
+  // GroundQuery::FindPart(part_id) of the query that answered.
   uint32_t part_id = 0;
-  const PartMotion* part = nullptr;
 };
 
 // Thread-safety: implementations must allow concurrent CastRays calls from any thread (a
@@ -65,8 +65,9 @@ class GroundQuery {
   // hits.size() must equal rays.size(). Rays of one call may be traced together as packets.
   virtual void CastRays(std::span<const GroundRay> rays, std::span<GroundHit> hits) const = 0;
   // The motion of movable part `part_id` this frame, or null when the ground has no such part
-  // (static ground has none). Valid as long as this GroundQuery. The solver uses it to carry a
-  // foot that stood on the part last frame (solver_stages.h RideGround).
+  // (static ground has none). Valid as long as this GroundQuery. The solver asks it for the part
+  // of a hit (GroundHit.part_id) and to carry a foot that stood on a part last frame
+  // (solver_stages.h ReadGroundMotion, RideGround); never on static ground.
   virtual const PartMotion* FindPart(uint32_t part_id) const {
     (void)part_id;
     return nullptr;

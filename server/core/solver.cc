@@ -405,11 +405,7 @@ void FitFootprint(const SolverSettings& settings, const CharacterPlan& plan, con
     o->ground_point = support.point;
     o->ground_normal = support.normal;
     o->ground_layer = support.layer;
-    w->ground_part = support.part;
-    if (support.part != nullptr) {
-      o->ground_part_id = support.part->part_id;
-      o->ground_velocity_mps = support.part->PointVelocity(support.point);
-    }
+    o->ground_part_id = support.part_id;  // its motion: ReadGroundMotion
   } else {
     w->live_reference = w->reference;
     // With the lift composed on top (FootGoal), the animated rotation.
@@ -451,6 +447,16 @@ void CarryFootState(const RigidDelta& d, FootState* fs) {
 }
 
 }  // namespace
+
+void ReadGroundMotion(const GroundQuery& ground, FootWork* w, FootOutput* o) {
+  if (o->ground_part_id == 0) return;  // static ground: no lookup, no velocity
+  w->ground_part = ground.FindPart(o->ground_part_id);
+  if (w->ground_part == nullptr) {
+    o->ground_part_id = 0;
+    return;
+  }
+  o->ground_velocity_mps = w->ground_part->PointVelocity(o->ground_point);
+}
 
 void RideGround(const GroundQuery& ground, FootState* fs, FootWork* w) {
   w->ride_velocity_mps = glm::vec3(0.0f);
@@ -969,6 +975,7 @@ void CastWithCeilingRule(const GroundQuery& ground, std::span<GroundRay> rays,
     FootOutput& o = out->feet[i];
     o = FootOutput{};
     stage::FitFootprint(settings, plan, foot, hits.span(i * plan.probes, plan.probes), &w, &o);
+    stage::ReadGroundMotion(ground, &w, &o);
     stage::RideGround(ground, foot_state(i), &w);
     stage::ReadFootHistory(clock, input, foot, foot_state(i), &w);
     stage::FootContact(settings, clock, input, foot, floor_y, foot_state(i), &w);

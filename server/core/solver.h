@@ -159,7 +159,7 @@ struct CharacterOutput {
 // ground under the reference joint moved by the horizontal root velocity * t, where t is the
 // foot's sole height above its ground divided by its descent speed (stream, when it descends
 // faster than 0.05 m/s) or by 0.5 m/s, at most 1 s.
-// Moving ground (GroundHit.part, GroundQuery::FindPart): a foot that stood on a movable part
+// Moving ground (GroundHit.part_id, GroundQuery::FindPart): a foot that stood on a movable part
 // last frame has its state (pin, smoothing, animation history) carried by the part's motion since
 // then before anything else (it rides translation and rotation, no sliding relative to the part);
 // its speeds, the lock's drift and derived contact are then measured relative to the part. Each

@@ -9,7 +9,8 @@
 //   AimBodyRays     probe: the capsule's rays (body layers, foot layers) and the step probe ahead
 //   SolveGroundProbe, AnimationFloor   the capsule's ground facts; the floor the animation walks on
 //   FitFootprint    the plane under the foot: grounded, the live (unlocked) target, the heel lift
-//   RideGround      moving ground: the foot's state carried by its part's motion since last frame
+//   ReadGroundMotion, RideGround   moving ground: the part under the foot and its velocity there;
+//                   the foot's state carried by its part's motion since last frame
 //   ReadFootHistory the foot's speeds since the last frame
 //   FootContact     the given curve, or contact derived from the animation (held on a stream)
 //   PlantWhereSeen  derived touchdown: the answer restarts where the engine showed the foot
@@ -153,6 +154,11 @@ float AnimationFloor(const CharacterInput& input, const GroundProbe& probe,
 // the ground facts of `o` (grounded, ground point, normal, layer).
 void FitFootprint(const SolverSettings& settings, const CharacterPlan& plan, const FootInput& foot,
                   std::span<const GroundHit> foot_hits, FootWork* w, FootOutput* o);
+
+// Moving ground: the motion of the part under a grounded foot (o->ground_part_id, from its
+// support hit) into w->ground_part, and the ground's velocity at o->ground_point (v + w x r).
+// A part the ground does not know is static ground.
+void ReadGroundMotion(const GroundQuery& ground, FootWork* w, FootOutput* o);
 
 // Moving ground: when the foot rode a part last frame (fs->ride_part_id) and `ground` still has
 // it, every world-space point and rotation the state keeps (pin, release, smoothing, goal,

@@ -610,7 +610,6 @@ void TraceInstanced(RTCScene top, const TriangleScene& static_scene,
                                                     motion.rotation * raw.ng, raw.geom_id,
                                                     raw.prim_id);
           hit.part_id = motion.part_id;
-          hit.part = &motion;
           return hit;
         });
 }

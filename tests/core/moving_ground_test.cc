@@ -41,7 +41,6 @@ class MovingPlane final : public core::GroundQuery {
       h.normal = denom < 0.0f ? n : -n;
       h.front_face = denom < 0.0f;
       h.part_id = kPart;
-      h.part = &motion;
     }
   }
   const core::PartMotion* FindPart(uint32_t id) const override {

@@ -128,13 +128,12 @@ TEST(MovingParts, LevelCountsItsPartsAndSeesThemAtIdentity) {
   ASSERT_TRUE(hit.hit);
   EXPECT_NEAR(hit.point.y, 0.2f, 1e-5f);
   EXPECT_EQ(hit.part_id, 1u);
-  ASSERT_NE(hit.part, nullptr);
-  EXPECT_EQ(hit.part->part_id, 1u);
+  ASSERT_NE(level->FindPart(1), nullptr);
+  EXPECT_EQ(level->FindPart(1)->part_id, 1u);
   ray.origin = {3, 2, 0};
   level->CastRays({&ray, 1}, {&hit, 1});
   ASSERT_TRUE(hit.hit);
   EXPECT_EQ(hit.part_id, 0u);
-  EXPECT_EQ(hit.part, nullptr);
   EXPECT_NEAR(hit.point.y, 0.0f, 1e-6f);
 }
 
@@ -175,8 +174,7 @@ TEST(MovingParts, RaysAgainstMovedPartsMatchTheBakedReference) {
     EXPECT_EQ(got[i].part_id, mesh.part_ids[want[i].triangle_index]) << "ray " << i;
     if (got[i].part_id != 0) {
       ++on_parts;
-      ASSERT_NE(got[i].part, nullptr);
-      EXPECT_EQ(got[i].part->position, posed.FindPart(got[i].part_id)->position);
+      ASSERT_NE(posed.FindPart(got[i].part_id), nullptr);
     }
   }
   EXPECT_GT(on_parts, 100u);  // the comparison covered the parts, not only the floor
