@@ -632,8 +632,7 @@ ff_status ff_session_correct(ff_session* session, const ff_frame_header* header,
   }
 }
 
-ff_status ff_session_set_parts(ff_session* session, const ff_part_transform* parts,
-                               size_t count) {
+ff_status ff_session_set_parts(ff_session* session, const ff_part_transform* parts, size_t count) {
   if (!session || (!parts && count > 0)) return FF_INVALID_ARGUMENT;
   try {
     std::lock_guard lock(session->parts_mutex);

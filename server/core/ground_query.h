@@ -23,11 +23,11 @@ struct GroundRay {
 // Where a movable part of the level (an elevator, a platform, a deck) stands this frame and how
 // it moves. The part's mesh is in its local frame: world = position + rotation * local.
 struct PartMotion {
-  uint32_t part_id = 0;                          // >= 1 (0 is the static mesh, never a part)
-  glm::vec3 position{0.0f};                      // world, meters: the part's origin
-  glm::quat rotation{1.0f, 0.0f, 0.0f, 0.0f};    // world, unit: local -> world
-  glm::vec3 velocity_mps{0.0f};                  // world, m/s: of the origin
-  glm::vec3 angular_velocity_rps{0.0f};          // world, rad/s: about the origin
+  uint32_t part_id = 0;                        // >= 1 (0 is the static mesh, never a part)
+  glm::vec3 position{0.0f};                    // world, meters: the part's origin
+  glm::quat rotation{1.0f, 0.0f, 0.0f, 0.0f};  // world, unit: local -> world
+  glm::vec3 velocity_mps{0.0f};                // world, m/s: of the origin
+  glm::vec3 angular_velocity_rps{0.0f};        // world, rad/s: about the origin
 
   // Velocity of the part's material point at `point` (world, meters): v + w x r, world, m/s.
   glm::vec3 PointVelocity(const glm::vec3& point) const {

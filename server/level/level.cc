@@ -176,8 +176,8 @@ struct TriangleScene {
 constexpr uint32_t kStaticInstance = 0;
 
 struct Level::Impl {
-  TriangleScene static_scene;         // the whole level when it has no parts
-  std::vector<TriangleScene> parts;   // in info.part_ids order
+  TriangleScene static_scene;          // the whole level when it has no parts
+  std::vector<TriangleScene> parts;    // in info.part_ids order
   std::vector<core::PartMotion> rest;  // every part at identity (this Level's own CastRays)
   RTCDevice device = nullptr;          // retained: PosedLevel makes its top scenes on it
   RTCScene rest_top = nullptr;         // the top level at identity (levels with parts)
@@ -321,7 +321,7 @@ PartMesh ExtractPart(const MeshData& mesh, const std::vector<uint8_t>& layers,
 // Embree's column-major 3x4 affine transform of `motion` (local -> world).
 std::array<float, 12> InstanceTransform(const core::PartMotion& motion) {
   const glm::mat3 r = glm::mat3_cast(motion.rotation);
-  return {r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2],
+  return {r[0][0], r[0][1], r[0][2], r[1][0],           r[1][1],           r[1][2],
           r[2][0], r[2][1], r[2][2], motion.position.x, motion.position.y, motion.position.z};
 }
 
@@ -330,7 +330,8 @@ std::array<float, 12> InstanceTransform(const core::PartMotion& motion) {
 // geometries (held by the scene). Null when Embree fails.
 RTCScene NewTopScene(RTCDevice device, const TriangleScene& static_scene,
                      const std::vector<TriangleScene>& parts,
-                     std::span<const core::PartMotion> motions, std::vector<RTCGeometry>* instances) {
+                     std::span<const core::PartMotion> motions,
+                     std::vector<RTCGeometry>* instances) {
   RTCScene top = rtcNewScene(device);
   if (top == nullptr) return nullptr;
   // Recommitted whenever a part moves: a quick build of a few instances, robust like the rest.
@@ -408,17 +409,17 @@ core::StatusOr<std::shared_ptr<const Level>> Level::Build(
   const int64_t embree_bytes = device.MeasureBuild([&] {
     rtcGetDeviceError(rtc_device);  // clears this thread's stale error code
     if (part_triangles.empty()) {
-      embree_failed = !BuildTriangleScene(device, {&mesh, &layers, &kept, nullptr},
-                                          &impl.static_scene);
+      embree_failed =
+          !BuildTriangleScene(device, {&mesh, &layers, &kept, nullptr}, &impl.static_scene);
       return;
     }
     // Static mesh and each part: its own compacted scene (own BVH, its local frame).
     PartMesh static_mesh = ExtractPart(mesh, layers, kept, 0);
     if (!static_mesh.layers.empty()) {
-      embree_failed = !BuildTriangleScene(device,
-                                          {&static_mesh.mesh, &static_mesh.layers,
-                                           &static_mesh.kept, &static_mesh.level_index},
-                                          &impl.static_scene);
+      embree_failed = !BuildTriangleScene(
+          device,
+          {&static_mesh.mesh, &static_mesh.layers, &static_mesh.kept, &static_mesh.level_index},
+          &impl.static_scene);
     }
     impl.parts.reserve(part_triangles.size());
     for (const auto& [part_id, count] : part_triangles) {
@@ -606,9 +607,8 @@ void TraceInstanced(RTCScene top, const TriangleScene& static_scene,
           }
           const size_t part = raw.inst_id - 1;
           const core::PartMotion& motion = motions[part];
-          core::GroundHit hit = parts[part].MakeHit(ray.origin, direction, raw.t,
-                                                    motion.rotation * raw.ng, raw.geom_id,
-                                                    raw.prim_id);
+          core::GroundHit hit = parts[part].MakeHit(
+              ray.origin, direction, raw.t, motion.rotation * raw.ng, raw.geom_id, raw.prim_id);
           hit.part_id = motion.part_id;
           return hit;
         });

@@ -126,8 +126,8 @@ class PosedLevel final : public core::GroundQuery {
  private:
   std::shared_ptr<const Level> level_;
   std::vector<core::PartMotion> motions_;
-  RTCScene top_ = nullptr;                   // null for a level without parts
-  std::vector<RTCGeometry> instances_;       // one per part, in part order
+  RTCScene top_ = nullptr;              // null for a level without parts
+  std::vector<RTCGeometry> instances_;  // one per part, in part order
 };
 
 }  // namespace footfall::level

@@ -33,9 +33,9 @@ struct PartRule {
 };
 
 struct MeshData {
-  std::vector<float> positions;         // x y z per vertex, world space, meters
-  std::vector<uint32_t> indices;        // 3 per triangle, into `positions` / 3
-  std::vector<MeshGroup> groups;        // cover [0, triangle count) in order; may be empty
+  std::vector<float> positions;   // x y z per vertex, world space, meters
+  std::vector<uint32_t> indices;  // 3 per triangle, into `positions` / 3
+  std::vector<MeshGroup> groups;  // cover [0, triangle count) in order; may be empty
   // Movable part of each triangle (0 = static; AssignParts), or empty: every triangle static.
   // A part's positions are in its local frame (world at identity).
   std::vector<uint32_t> part_ids;

@@ -32,7 +32,8 @@ class Session {
   // nothing kept) and kept per stream, last ones win; a part's velocities not given are derived
   // from its last transform on this stream and time_s (zero without one). When `level` is a new
   // version (a hot replace) the transforms of parts it still has are kept, the others dropped.
-  core::Status Prepare(const pb::PoseFrame& frame, const std::shared_ptr<const level::Level>& level);
+  core::Status Prepare(const pb::PoseFrame& frame,
+                       const std::shared_ptr<const level::Level>& level);
 
   // What this frame is solved against: the level with this stream's parts posed (the level
   // itself when it has no parts). Valid until the next Prepare.
@@ -64,9 +65,9 @@ class Session {
   std::vector<core::CharacterState*> states_;
   std::unordered_map<uint64_t, Entry> characters_;
   std::chrono::steady_clock::time_point last_sweep_{};
-  std::map<uint32_t, PartEntry> parts_;         // part id -> its last transform on this stream
-  std::unique_ptr<level::PosedLevel> posed_;    // for the level of the last frame with parts
-  std::shared_ptr<const level::Level> level_;   // the last frame's level (ground() without parts)
+  std::map<uint32_t, PartEntry> parts_;        // part id -> its last transform on this stream
+  std::unique_ptr<level::PosedLevel> posed_;   // for the level of the last frame with parts
+  std::shared_ptr<const level::Level> level_;  // the last frame's level (ground() without parts)
 };
 
 }  // namespace footfall::service

@@ -64,8 +64,8 @@ level::MeshData SlabLevel(size_t count, bool parts) {
 
 std::shared_ptr<const level::Level> Build(const level::EmbreeDevice& device,
                                           const level::MeshData& mesh, const char* id) {
-  auto built = level::Level::Build(device, mesh, std::vector<uint8_t>(mesh.triangle_count(), 0),
-                                   id, 1, id);
+  auto built =
+      level::Level::Build(device, mesh, std::vector<uint8_t>(mesh.triangle_count(), 0), id, 1, id);
   return built.ok() ? *built : nullptr;
 }
 
@@ -88,7 +88,8 @@ MovingFigures MeasureMoving(bool quick) {
   std::vector<core::CharacterInput> inputs(out.characters);
   for (size_t c = 0; c < out.characters; ++c) {
     const size_t slab = c % out.parts;
-    const float x = 4.0f * static_cast<float>(slab % side) - 0.6f + 0.12f * static_cast<float>(c / out.parts);
+    const float x =
+        4.0f * static_cast<float>(slab % side) - 0.6f + 0.12f * static_cast<float>(c / out.parts);
     const float z = 4.0f * static_cast<float>(slab / side);
     for (size_t f = 0; f < 2; ++f) {
       core::FootInput& foot = feet[2 * c + f];

@@ -59,7 +59,7 @@ class MovingPlane final : public core::GroundQuery {
 using MotionAt = void (*)(double t, core::PartMotion* motion);
 
 struct Ride {
-  float max_slide_m = 0.0f;        // of the planted target relative to the part, after the lock
+  float max_slide_m = 0.0f;         // of the planted target relative to the part, after the lock
   float max_height_error_m = 0.0f;  // |local ankle height - foot height|: sinking or floating
   bool always_locked = true;
   uint32_t part_id = 0;
@@ -86,8 +86,7 @@ Ride RunRide(MotionAt motion_at, const glm::vec3& root_local, double seconds) {
       feet.push_back(Foot(ground.ToWorld(ankle_local), rotation, 1.0f));
     }
     const glm::vec3 root = ground.ToWorld(root_local);
-    const core::CharacterInput input =
-        Character(feet, root, ground.motion.PointVelocity(root), t);
+    const core::CharacterInput input = Character(feet, root, ground.motion.PointVelocity(root), t);
     const core::CharacterOutput out = Solve(ground, settings, input, &state);
     for (size_t f = 0; f < 2; ++f) {
       const core::FootOutput& o = out.feet[f];

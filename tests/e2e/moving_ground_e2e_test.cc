@@ -188,8 +188,7 @@ RideReport RunScenario(Client* client, const std::string& level, MotionAt motion
       // The animated ankle relative to the root, upright, turned with the part's yaw.
       foot.ankle_position = Add(c.root_position, Rotate(yaw, Sub(lf.ankle, root_local)));
       foot.ankle_rotation = c.root_rotation;
-      foot.toe_position =
-          Add(foot.ankle_position, Rotate(c.root_rotation, {0.0f, -0.05f, 0.13f}));
+      foot.toe_position = Add(foot.ankle_position, Rotate(c.root_rotation, {0.0f, -0.05f, 0.13f}));
       foot.contact_weight = lf.contact;
     }
     CorrectionFrame answer;
@@ -248,10 +247,11 @@ class MovingGroundE2e : public ::testing::Test {
   }
 
   void ExpectTargets(const char* name, const RideReport& r, size_t min_stances) {
-    std::printf("%s: stances %zu, slide p95 %.4f m, planted frames %d, penetrating %d "
-                "(deepest %.4f m), floating %.2f%%, worst ground velocity error %.5f m/s\n",
-                name, r.slides_m.size(), r.SlideP95(), r.planted_frames, r.penetrating_frames,
-                r.deepest_m, 100.0f * r.FloatFraction(), r.worst_velocity_error_mps);
+    std::printf(
+        "%s: stances %zu, slide p95 %.4f m, planted frames %d, penetrating %d "
+        "(deepest %.4f m), floating %.2f%%, worst ground velocity error %.5f m/s\n",
+        name, r.slides_m.size(), r.SlideP95(), r.planted_frames, r.penetrating_frames, r.deepest_m,
+        100.0f * r.FloatFraction(), r.worst_velocity_error_mps);
     EXPECT_GE(r.slides_m.size(), min_stances) << name;
     EXPECT_GT(r.planted_frames, 100) << name;
     EXPECT_GT(r.on_part_frames, 100) << name;
@@ -266,8 +266,7 @@ class MovingGroundE2e : public ::testing::Test {
 };
 
 TEST_F(MovingGroundE2e, AnElevatorRising3MetersIn4Seconds) {
-  ExpectTargets("elevator", RunScenario(client_.get(), "deck", Elevator, {0, 0, 0}, 4.0, 4.0),
-                2);
+  ExpectTargets("elevator", RunScenario(client_.get(), "deck", Elevator, {0, 0, 0}, 4.0, 4.0), 2);
 }
 
 TEST_F(MovingGroundE2e, APlatformTurningAt30DegreesPerSecondStoodOnThenWalkedOn) {

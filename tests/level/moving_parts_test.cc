@@ -219,8 +219,9 @@ TEST(MovingParts, ThousandPartsBuildOnceAndRecommitOnlyTheTopLevel) {
   MeshData mesh;
   AddQuad(mesh, {-200, 0, -200}, {-200, 0, 200}, {200, 0, 200}, {200, 0, -200}, 0);
   for (uint32_t i = 0; i < 1000; ++i) {
-    AddBox(mesh, {static_cast<float>(i % 40) * 4.0f - 80.0f, 0.5f,
-                  static_cast<float>(i / 40) * 4.0f - 50.0f},
+    AddBox(mesh,
+           {static_cast<float>(i % 40) * 4.0f - 80.0f, 0.5f,
+            static_cast<float>(i / 40) * 4.0f - 50.0f},
            {1, 0.5f, 1}, i + 1);
   }
   auto built = Level::Build(Device(), mesh, std::vector<uint8_t>(mesh.triangle_count(), 0),

@@ -69,8 +69,8 @@ class MovingGroundTest : public ServerTest {
   void SetUp() override {
     ServerTest::SetUp();
     pb::LevelInfo info;
-    ASSERT_TRUE(Upload("ship", {Square(0, -0.2f, 0, 40, 0), Square(0, 0, 0, 1, 1),
-                                Square(50, 0, 0, 1, 2)},
+    ASSERT_TRUE(Upload("ship",
+                       {Square(0, -0.2f, 0, 40, 0), Square(0, 0, 0, 1, 1), Square(50, 0, 0, 1, 2)},
                        &info)
                     .ok());
     EXPECT_EQ(info.part_count(), 2u);

@@ -425,11 +425,11 @@ FOOTFALL_API ff_status ff_session_correct(
  * uploaded mesh with a part id) stands, in the session's frame: the transform from the part's
  * mesh (as uploaded) to world. */
 typedef struct ff_part_transform {
-  uint32_t part_id;  /* >= 1 */
-  ff_vec3 position;  /* the part's origin, world */
-  ff_quat rotation;  /* world rotation, local -> world */
-  int has_velocity;  /* 0: derived by the server from the last transform and time_s */
-  ff_vec3 velocity;  /* of the origin, world, length unit per second */
+  uint32_t part_id; /* >= 1 */
+  ff_vec3 position; /* the part's origin, world */
+  ff_quat rotation; /* world rotation, local -> world */
+  int has_velocity; /* 0: derived by the server from the last transform and time_s */
+  ff_vec3 velocity; /* of the origin, world, length unit per second */
   int has_angular_velocity;
   ff_vec3 angular_velocity; /* world, radians per second, the frame's axes */
 } ff_part_transform;
