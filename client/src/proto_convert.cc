@@ -344,6 +344,24 @@ bool HasCharacterSettings(const PoseFrame& frame) {
   return false;
 }
 
+void EncodeParts(const std::vector<PartTransform>& parts, EngineFrame engine_frame,
+                 google::protobuf::RepeatedPtrField<pb::PartTransform>* out) {
+  const Frame f{engine_frame};
+  out->Clear();
+  for (const PartTransform& part : parts) {
+    pb::PartTransform* pp = out->Add();
+    pp->set_part_id(part.part_id);
+    Set(f.Pos(part.position), pp->mutable_position());
+    // A part's rotation is an operator on its (converted) mesh, not a model orientation.
+    Set(RotationToCanonical(engine_frame, part.rotation), pp->mutable_rotation());
+    if (part.velocity) Set(f.Pos(*part.velocity), pp->mutable_velocity());
+    if (part.angular_velocity) {
+      Set(AngularVelocityToCanonical(engine_frame, *part.angular_velocity),
+          pp->mutable_angular_velocity());
+    }
+  }
+}
+
 void EncodePoseFrame(const PoseFrame& frame, EngineFrame engine_frame, bool packed,
                      pb::PoseFrame* out) {
   out->clear_characters();  // keeps the cleared messages for reuse
@@ -356,19 +374,7 @@ void EncodePoseFrame(const PoseFrame& frame, EngineFrame engine_frame, bool pack
     out->clear_settings();
   }
   const Frame f{engine_frame};
-  out->clear_parts();
-  for (const PartTransform& part : frame.parts) {
-    pb::PartTransform* pp = out->add_parts();
-    pp->set_part_id(part.part_id);
-    Set(f.Pos(part.position), pp->mutable_position());
-    // A part's rotation is an operator on its (converted) mesh, not a model orientation.
-    Set(RotationToCanonical(engine_frame, part.rotation), pp->mutable_rotation());
-    if (part.velocity) Set(f.Pos(*part.velocity), pp->mutable_velocity());
-    if (part.angular_velocity) {
-      Set(AngularVelocityToCanonical(engine_frame, *part.angular_velocity),
-          pp->mutable_angular_velocity());
-    }
-  }
+  EncodeParts(frame.parts, engine_frame, out->mutable_parts());
   if (packed) {
     EncodePacked(frame, f, out);
   } else {

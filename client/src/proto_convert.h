@@ -28,6 +28,10 @@ bool HasCharacterSettings(const PoseFrame& frame);
 // Writes `frame` (in `engine_frame`) as a canonical PoseFrame, nested or packed (API.md:
 // 10 root floats per character, 11 per foot, NaN toe x / weight = unset). Reuses `out`'s
 // capacity; sets every field of `out` from `frame` (level_id and frame_id as given).
+// Part transforms in `engine_frame` to canonical (positions and velocities like positions, the
+// rotation as an operator, angular velocity as an axial vector). Clears `out` first.
+void EncodeParts(const std::vector<PartTransform>& parts, EngineFrame engine_frame,
+                 google::protobuf::RepeatedPtrField<pb::PartTransform>* out);
 void EncodePoseFrame(const PoseFrame& frame, EngineFrame engine_frame, bool packed,
                      pb::PoseFrame* out);
 

@@ -193,6 +193,16 @@ uint64_t SessionCore::SubmitImpl(const PoseFrame& frame, bool awaited) {
                       frame.characters.size() >= options_.packed_min_characters &&
                       !HasCharacterSettings(frame);
   EncodePoseFrame(frame, options_.frame, packed, &staging_);
+  if (forget_parts_.exchange(false, std::memory_order_relaxed)) known_parts_.clear();
+  if (!frame.parts.empty() || !known_parts_.empty()) {
+    // Parts not in this frame are re-sent where they were, without the velocities they were last
+    // given (the server derives zero for a part that stands still).
+    for (auto& [part_id, part] : known_parts_) part.velocity = part.angular_velocity = {};
+    for (const PartTransform& part : frame.parts) known_parts_[part.part_id] = part;
+    frame_parts_.clear();
+    for (const auto& [part_id, part] : known_parts_) frame_parts_.push_back(part);
+    EncodeParts(frame_parts_, options_.frame, staging_.mutable_parts());
+  }
   staging_.set_frame_id(id);
   if (frame.level_id.empty()) staging_.set_level_id(options_.level_id);
   const Clock::time_point now = Clock::now();
@@ -293,6 +303,12 @@ void SessionCore::OnReadDone(StreamReactor* stream, bool ok) {
     counters_.frames_skipped_server += stream->read.skipped_frames();
     counters_.character_errors += character_errors;
     if (!answer->error.empty()) ++counters_.frame_errors;
+    // A part the level does not have (or no longer has): forget every known part, so that the
+    // next frames carry only what the engine sends again (else each frame would be refused).
+    if (answer->error_code == static_cast<int>(StatusCode::kInvalidArgument) &&
+        answer->error.find("].part_id") != std::string::npos) {
+      forget_parts_.store(true, std::memory_order_relaxed);
+    }
     if (sent) {
       rtt_.Add(Milliseconds(now - sent->submitted));
       if (sent->settings_version > 0) AcknowledgeSettingsLocked(stream, *sent, *answer);

@@ -10,8 +10,10 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -125,7 +127,13 @@ class SessionCore {
   std::mutex submit_mutex_;
   pb::PoseFrame staging_;       // guarded by submit_mutex_
   uint64_t last_frame_id_ = 0;  // guarded by submit_mutex_
-  std::mutex correct_mutex_;    // one Correct at a time
+  // Moving ground: the last transform the engine gave of every part (guarded by submit_mutex_).
+  // Every frame carries all of them, so that a frame dropped here or on the server (latest wins)
+  // or a reconnect (a new stream knows no transforms) never loses a part's position.
+  std::map<uint32_t, PartTransform> known_parts_;
+  std::vector<PartTransform> frame_parts_;  // reused
+  std::atomic<bool> forget_parts_{false};   // set by an answer refusing a part id
+  std::mutex correct_mutex_;                // one Correct at a time
 
   mutable std::mutex mutex_;
   std::condition_variable answer_cv_;      // an answer arrived, a stream ended, shutdown

@@ -205,6 +205,49 @@ int main(int argc, char** argv) {
   CHECK(ff_session_get_stats(session, &stats) == FF_OK, "stats");
   CHECK(stats.frames_answered >= 2 && stats.frames_submitted >= stats.frames_answered, "stats");
 
+  /* Moving ground: a lift (part 1) uploaded in Unity's frame, raised to 1 m and rising 0.5 m/s;
+   * the feet on it answer its part id and its velocity. */
+  {
+    const uint32_t lift_part = 1;
+    ff_mesh lift;
+    ff_part_transform at;
+    ff_session* riding = NULL;
+    uint32_t part_id = 0;
+    ff_vec3 velocity;
+    memset(&lift, 0, sizeof lift);
+    lift.name = "lift";
+    lift.positions = floor_positions;
+    lift.position_float_count = 12;
+    lift.indices = floor_indices;
+    lift.index_count = 6;
+    status =
+        ff_client_upload_part_meshes(client, "lift", FF_FRAME_UNITY, &lift, &lift_part, 1, &info);
+    if (status != FF_OK) fprintf(stderr, "upload lift: %s\n", ff_client_error_message(client));
+    CHECK(status == FF_OK, "upload part meshes");
+    options.level_id = "lift";
+    CHECK(ff_session_open(client, &options, &riding) == FF_OK, "open on the lift");
+    memset(&at, 0, sizeof at);
+    at.part_id = 1;
+    at.position.y = 1.0f;
+    at.rotation.w = 1.0f;
+    at.has_velocity = 1;
+    at.velocity.y = 0.5f;
+    CHECK(ff_session_set_parts(riding, &at, 1) == FF_OK, "set parts");
+    feet[0].ankle_position.y = feet[1].ankle_position.y = 1.1f;
+    memset(&header, 0, sizeof header);
+    status = ff_session_correct(riding, &header, characters, 1, feet, 2, 5000, &answer,
+                                out_characters, 1, out_feet, 2);
+    if (status != FF_OK) fprintf(stderr, "correct lift: %s\n", ff_session_error_message(riding));
+    CHECK(status == FF_OK && out_feet[0].grounded, "correct on the lift");
+    CHECK(fabsf(out_feet[0].ground_point.y - 1.0f) < 1e-3f, "the lift where it was put");
+    CHECK(ff_session_ground_motion(riding, 0, &part_id, &velocity) == FF_OK && part_id == 1,
+          "ground motion: the part");
+    CHECK(fabsf(velocity.y - 0.5f) < 1e-4f && fabsf(velocity.x) < 1e-4f, "ground velocity");
+    CHECK(ff_session_ground_motion(riding, 2, &part_id, &velocity) == FF_OUT_OF_RANGE,
+          "ground motion past the feet");
+    ff_session_close(riding);
+  }
+
   ff_session_close(session);
   ff_client_close(client);
   printf("c_abi_smoke: ok (%llu frames answered, rtt p50 %.2f ms)\n",

@@ -239,5 +239,50 @@ TEST_F(MovingGroundTest, CorrectAnswersTheGroundVelocityOfTheParts) {
   EXPECT_FALSE(answer.characters(0).feet(0).has_ground_velocity());
 }
 
+TEST_F(MovingGroundTest, LoadLevelDeclaresPartsByGlobOverObjObjects) {
+  assets_.Write("tower.obj",
+                "o floor\nv -9 0 -9\nv 9 0 -9\nv 9 0 9\nv -9 0 9\nf 1 2 3 4\n"
+                "o lift_a\nv -1 0.5 -1\nv 1 0.5 -1\nv 1 0.5 1\nv -1 0.5 1\nf 5 6 7 8\n"
+                "o lift_b\nv 4 0.5 -1\nv 6 0.5 -1\nv 6 0.5 1\nv 4 0.5 1\nf 9 10 11 12\n");
+  grpc::ClientContext context;
+  SetDeadline(&context, 60000);
+  pb::LoadLevelRequest request;
+  request.set_level_id("tower");
+  request.set_path("tower.obj");
+  pb::PartRule* rule = request.add_part_rules();
+  rule->set_pattern("lift_b");
+  rule->set_part_id(20);
+  rule = request.add_part_rules();
+  rule->set_pattern("lift_*");
+  rule->set_part_id(10);
+  pb::LevelInfo info;
+  ASSERT_TRUE(levels_->LoadLevel(&context, request, &info).ok());
+  EXPECT_THAT(info.part_ids(), ::testing::ElementsAre(10u, 20u));  // first matching rule wins
+
+  grpc::ClientContext ray_context;
+  SetDeadline(&ray_context);
+  pb::RaycastRequest rays;
+  rays.set_level_id("tower");
+  for (float x : {0.0f, 5.0f}) {
+    pb::Ray* ray = rays.add_rays();
+    Set(ray->mutable_origin(), x, 10.0f, 0.0f);
+    Set(ray->mutable_direction(), 0, -1, 0);
+  }
+  *rays.add_parts() = Part(20, 0.0f, 2.0f, 0.0f);  // lift_b up 2 m (it stays where it was at x=5)
+  pb::RaycastResponse response;
+  ASSERT_TRUE(levels_->Raycast(&ray_context, rays, &response).ok());
+  EXPECT_EQ(response.hits(0).part_id(), 10u);
+  EXPECT_NEAR(response.hits(0).point().y(), 0.5f, 1e-5f);
+  EXPECT_EQ(response.hits(1).part_id(), 20u);
+  EXPECT_NEAR(response.hits(1).point().y(), 2.5f, 1e-5f);
+
+  grpc::ClientContext bad_context;
+  SetDeadline(&bad_context);
+  request.mutable_part_rules(0)->set_part_id(0);
+  grpc::Status status = levels_->LoadLevel(&bad_context, request, &info);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("part_rules[0].part_id is 0"));
+}
+
 }  // namespace
 }  // namespace footfall::testing

@@ -135,7 +135,11 @@ struct PoseFrame {
   // and are dropped, leaving the last accepted set in force.
   std::optional<SolverSettings> settings;
   std::vector<CharacterPose> characters;
-  // The parts that moved since the last frame (a stream keeps the last transform of each).
+  // The parts that moved since the last frame. The Session keeps the last transform of every
+  // part and sends them all with each frame (a dropped frame or a reconnect loses none; a part
+  // no longer sent stands still, re-sent without the velocities it was given: the server then
+  // derives zero); an answer refusing a part id
+  // (the level does not have it) makes it forget them all.
   std::vector<PartTransform> parts;
 };
 
