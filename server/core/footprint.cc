@@ -107,6 +107,7 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
     plane.point =
         glm::vec3(reference.x, PlaneHeightAt(hits[0].point, plane.normal, reference), reference.z);
     plane.layer = hits[0].layer;
+    plane.part_id = hits[0].part_id;
     return plane;
   }
   constexpr size_t kMaxHits = 16;
@@ -195,7 +196,9 @@ SupportPlane FitSupportPlane(std::span<const GroundHit> hits, const glm::vec3& r
   plane.point = glm::vec3(reference.x, PlaneHeightAt(point, normal, reference), reference.z);
   const bool reference_supports =
       reference_index >= 0 && static_cast<size_t>(reference_index) < n && selected[reference_index];
-  plane.layer = reference_supports ? hits[reference_index].layer : hits[seed].layer;
+  const GroundHit& supporting = reference_supports ? hits[reference_index] : hits[seed];
+  plane.layer = supporting.layer;
+  plane.part_id = supporting.part_id;
   return plane;
 }
 
