@@ -18,7 +18,9 @@
 #include <google/protobuf/arena.h>
 #include <grpcpp/grpcpp.h>
 #include <netinet/in.h>
+#include <signal.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -35,6 +37,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "footfall/bench/echo.grpc.pb.h"
@@ -97,11 +101,14 @@ struct Options {
   std::string json_path;
   bool quick = false;
   std::string level_path;
-  int probes = 0;                 // batch / stream settings; 0 = the server's default
-  std::string algorithm;          // "ankle" / "toes"; empty = the server's default
-  size_t server_threads = 0;      // 0 = hardware concurrency
-  std::vector<std::string> only;  // sections to run (rays, solver, network, build); empty = all
-  int observe_rounds = 15;        // interleaved rounds of the observe section
+  int probes = 0;                     // batch / stream settings; 0 = the server's default
+  std::string algorithm;              // "ankle" / "toes"; empty = the server's default
+  size_t server_threads = 0;          // 0 = hardware concurrency
+  std::vector<std::string> only;      // sections to run (rays, solver, network, build); empty = all
+  int observe_rounds = 31;            // ABAB rounds of the observe section
+  bool observe_callgrind = false;     // also count the server's instructions under callgrind
+  std::string observe_server;         // footfall-server to count (default: beside the bench)
+  std::string observe_callgrind_dir;  // keep the callgrind dumps there (callgrind_annotate)
   bool Runs(const std::string& section) const {
     return only.empty() || std::find(only.begin(), only.end(), section) != only.end();
   }
@@ -623,8 +630,10 @@ NetworkFigures MeasureNetwork(const Workload& w, const Options& options) {
 // off: nothing recorded; metrics: ServiceMetrics, the gRPC interceptor and a /metrics endpoint
 // scraped every second; viewer: the FrameFeed and the viewer's HTTP server, nobody watching;
 // viewer+browser: the same with an event-stream reader (what the page's EventSource does)
-// watching the measured stream. Interleaved rounds; per round, p50 of each configuration over
-// off's p50; the medians of those ratios are the figures.
+// watching the measured stream. ABAB pairs (each configuration beside off, the order
+// alternating); per pair, p50 and CPU per round trip over off's; the medians of those ratios,
+// with their quartiles, are the figures. The instruction counts (--observe-callgrind) are in
+// tests/bench/observe_callgrind.h.
 
 struct ObserveFigures {
   struct Config {
@@ -635,6 +644,10 @@ struct ObserveFigures {
     // its medians over rounds against off's: less disturbed by neighbours than the latencies.
     double one_cpu_us = 0, batch_cpu_us = 0;
     double one_cpu_over_off = 1, batch_cpu_over_off = 1;
+    // The spread of the pair ratios: their first and third quartiles.
+    double one_q1 = 1, one_q3 = 1, batch_q1 = 1, batch_q3 = 1;
+    double one_cpu_q1 = 1, one_cpu_q3 = 1, batch_cpu_q1 = 1, batch_cpu_q3 = 1;
+    size_t pairs = 0;  // off/this pairs measured (0 for off)
   };
   std::vector<Config> configs;
   uint64_t scrapes = 0, viewer_events_bytes = 0;
@@ -699,6 +712,17 @@ std::string HttpGetLoopback(int port, const std::string& path) {
   return response;
 }
 
+// The observe section's frames: one character (nested) and kObserveBatch characters (packed).
+void ObserveFrames(const Workload& w, const Options& options, pb::PoseFrame* one,
+                   pb::PoseFrame* batch) {
+  one->set_level_id("bench");
+  FillFrame(std::span(w.pool).first(1), WireForm::kNested, one);
+  ApplyBatchSettings(options, one);
+  batch->set_level_id("bench");
+  FillFrame(std::span(w.pool).first(kObserveBatch), WireForm::kPacked, batch);
+  ApplyBatchSettings(options, batch);
+}
+
 ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
   ObserveFigures out;
   struct Target {
@@ -746,13 +770,8 @@ ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
     targets.push_back(std::move(t));
   }
   pb::PoseFrame one;
-  one.set_level_id("bench");
-  FillFrame(std::span(w.pool).first(1), WireForm::kNested, &one);
-  ApplyBatchSettings(options, &one);
   pb::PoseFrame batch;
-  batch.set_level_id("bench");
-  FillFrame(std::span(w.pool).first(kObserveBatch), WireForm::kPacked, &batch);
-  ApplyBatchSettings(options, &batch);
+  ObserveFrames(w, options, &one, &batch);
   double rtt_us = 0;
   uint64_t errors = 0;
   for (Target& t : targets) {  // warm up; opens the streams (the feed sees them)
@@ -778,9 +797,13 @@ ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
     }
   });
 
+  // ABAB pairs: per round, each observing configuration X is measured right beside off (off
+  // then X, or X then off, alternating), a block of one-character then batch round trips each;
+  // the pair's ratio is X's p50 (and CPU per round trip) over off's in the same pair. Neighbours
+  // that load the machine for a while load both halves of a pair alike.
   const int rounds = options.quick ? 2 : options.observe_rounds;
-  const int per_round_one = options.quick ? 50 : 400;
-  const int per_round_batch = options.quick ? 4 : 40;
+  const int per_block_one = options.quick ? 50 : 200;
+  const int per_block_batch = options.quick ? 4 : 20;
   std::vector<std::vector<double>> one_all(targets.size()), batch_all(targets.size());
   std::vector<std::vector<double>> one_ratio(targets.size()), batch_ratio(targets.size());
   std::vector<std::vector<double>> one_cpu(targets.size()), batch_cpu(targets.size());
@@ -790,65 +813,90 @@ ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
     return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
   };
-  for (int round = 0; round < rounds; ++round) {
-    std::vector<double> one_p50(targets.size()), batch_p50(targets.size());
-    std::vector<double> one_c(targets.size()), batch_c(targets.size());
-    for (size_t k = 0; k < targets.size(); ++k) {
-      // Alternate the order so that no configuration always runs first.
-      const size_t i = round % 2 == 0 ? k : targets.size() - 1 - k;
-      std::vector<double> o, b;
-      const double cpu0 = process_cpu_s();
-      for (int n = 0; n < per_round_one; ++n) {
-        if (targets[i].one->RoundTrip(&one, 2, &rtt_us))
-          o.push_back(rtt_us);
-        else
-          ++errors;
+  struct Block {
+    double one_p50 = 0, batch_p50 = 0, one_cpu_us = 0, batch_cpu_us = 0;
+  };
+  const auto run_block = [&](size_t i) {
+    Block block;
+    std::vector<double> o, b;
+    const double cpu0 = process_cpu_s();
+    for (int n = 0; n < per_block_one; ++n) {
+      if (targets[i].one->RoundTrip(&one, 2, &rtt_us)) {
+        o.push_back(rtt_us);
+      } else {
+        ++errors;
       }
-      const double cpu1 = process_cpu_s();
-      one_c[i] = (cpu1 - cpu0) * 1e6 / per_round_one;
-      for (int n = 0; n < per_round_batch; ++n) {
-        if (targets[i].batch->RoundTrip(&batch, 2 * kObserveBatch, &rtt_us)) {
-          b.push_back(rtt_us);
-        } else {
-          ++errors;
-        }
-      }
-      batch_c[i] = (process_cpu_s() - cpu1) * 1e6 / per_round_batch;
-      one_p50[i] = Summarize(o).p50_us;
-      batch_p50[i] = Summarize(b).p50_us;
-      one_all[i].insert(one_all[i].end(), o.begin(), o.end());
-      batch_all[i].insert(batch_all[i].end(), b.begin(), b.end());
     }
-    for (size_t i = 0; i < targets.size(); ++i) {
-      one_ratio[i].push_back(one_p50[i] / std::max(one_p50[0], 1e-9));
-      batch_ratio[i].push_back(batch_p50[i] / std::max(batch_p50[0], 1e-9));
-      one_cpu[i].push_back(one_c[i]);
-      batch_cpu[i].push_back(batch_c[i]);
-      one_cpu_ratio[i].push_back(one_c[i] / std::max(one_c[0], 1e-9));
-      batch_cpu_ratio[i].push_back(batch_c[i] / std::max(batch_c[0], 1e-9));
+    const double cpu1 = process_cpu_s();
+    block.one_cpu_us = (cpu1 - cpu0) * 1e6 / per_block_one;
+    for (int n = 0; n < per_block_batch; ++n) {
+      if (targets[i].batch->RoundTrip(&batch, 2 * kObserveBatch, &rtt_us)) {
+        b.push_back(rtt_us);
+      } else {
+        ++errors;
+      }
+    }
+    block.batch_cpu_us = (process_cpu_s() - cpu1) * 1e6 / per_block_batch;
+    block.one_p50 = Summarize(o).p50_us;
+    block.batch_p50 = Summarize(b).p50_us;
+    one_all[i].insert(one_all[i].end(), o.begin(), o.end());
+    batch_all[i].insert(batch_all[i].end(), b.begin(), b.end());
+    one_cpu[i].push_back(block.one_cpu_us);
+    batch_cpu[i].push_back(block.batch_cpu_us);
+    return block;
+  };
+  for (int round = 0; round < rounds; ++round) {
+    for (size_t x = 1; x < targets.size(); ++x) {
+      Block off;
+      Block on;
+      if ((round + x) % 2 == 0) {
+        off = run_block(0);
+        on = run_block(x);
+      } else {
+        on = run_block(x);
+        off = run_block(0);
+      }
+      one_ratio[x].push_back(on.one_p50 / std::max(off.one_p50, 1e-9));
+      batch_ratio[x].push_back(on.batch_p50 / std::max(off.batch_p50, 1e-9));
+      one_cpu_ratio[x].push_back(on.one_cpu_us / std::max(off.one_cpu_us, 1e-9));
+      batch_cpu_ratio[x].push_back(on.batch_cpu_us / std::max(off.batch_cpu_us, 1e-9));
     }
   }
   stop_scraping.store(true);
   scraper.join();
   for (const auto& r : readers) out.viewer_events_bytes += r->bytes();
   readers.clear();
+  const auto spread = [](const std::vector<double>& ratios) {
+    std::vector<double> sorted = ratios;
+    std::sort(sorted.begin(), sorted.end());
+    return std::pair(Percentile(sorted, 0.25), Percentile(sorted, 0.75));
+  };
   for (size_t i = 0; i < targets.size(); ++i) {
     ObserveFigures::Config c;
     c.name = targets[i].name;
     c.one = Summarize(one_all[i]);
     c.batch = Summarize(batch_all[i]);
-    c.one_over_off = Median(one_ratio[i]);
-    c.batch_over_off = Median(batch_ratio[i]);
+    c.pairs = one_ratio[i].size();
+    if (i > 0) {
+      c.one_over_off = Median(one_ratio[i]);
+      c.batch_over_off = Median(batch_ratio[i]);
+      c.one_cpu_over_off = Median(one_cpu_ratio[i]);
+      c.batch_cpu_over_off = Median(batch_cpu_ratio[i]);
+      std::tie(c.one_q1, c.one_q3) = spread(one_ratio[i]);
+      std::tie(c.batch_q1, c.batch_q3) = spread(batch_ratio[i]);
+      std::tie(c.one_cpu_q1, c.one_cpu_q3) = spread(one_cpu_ratio[i]);
+      std::tie(c.batch_cpu_q1, c.batch_cpu_q3) = spread(batch_cpu_ratio[i]);
+    }
     c.one_cpu_us = Median(one_cpu[i]);
     c.batch_cpu_us = Median(batch_cpu[i]);
-    c.one_cpu_over_off = Median(one_cpu_ratio[i]);
-    c.batch_cpu_over_off = Median(batch_cpu_ratio[i]);
     std::fprintf(stderr,
-                 "  %-15s one p50 %.0f us (x%.3f) cpu %.0f us (x%.3f); %zu packed p50 %.0f us "
-                 "(x%.3f) cpu %.0f us (x%.3f)\n",
-                 c.name.c_str(), c.one.p50_us, c.one_over_off, c.one_cpu_us, c.one_cpu_over_off,
-                 kObserveBatch, c.batch.p50_us, c.batch_over_off, c.batch_cpu_us,
-                 c.batch_cpu_over_off);
+                 "  %-15s one p50 %.0f us (x%.3f [%.3f, %.3f]) cpu %.0f us (x%.3f [%.3f, %.3f]); "
+                 "%zu packed p50 %.0f us (x%.3f [%.3f, %.3f]) cpu %.0f us (x%.3f [%.3f, %.3f]), "
+                 "%zu pairs\n",
+                 c.name.c_str(), c.one.p50_us, c.one_over_off, c.one_q1, c.one_q3, c.one_cpu_us,
+                 c.one_cpu_over_off, c.one_cpu_q1, c.one_cpu_q3, kObserveBatch, c.batch.p50_us,
+                 c.batch_over_off, c.batch_q1, c.batch_q3, c.batch_cpu_us, c.batch_cpu_over_off,
+                 c.batch_cpu_q1, c.batch_cpu_q3, c.pairs);
     out.configs.push_back(c);
   }
   for (Target& t : targets) {
@@ -859,6 +907,219 @@ ObserveFigures MeasureObserve(const Workload& w, const Options& options) {
     t.server->Shutdown();
   }
   if (errors > 0) std::fprintf(stderr, "observe: %llu errors\n", (unsigned long long)errors);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Observability cost in instructions (--observe-callgrind): footfall-server under callgrind with
+// instrumentation off until the measured frames, then the instructions the whole server process
+// executes (gRPC, decode, solve, encode, recording, the viewer's threads) per round trip, for the
+// same frames with each configuration. Instruction counts barely move with the machine's load,
+// unlike times.
+
+struct CallgrindFigures {
+  struct Config {
+    std::string name;
+    double one_ir = 0, batch_ir = 0;  // server instructions per round trip
+    double one_over_off = 0, batch_over_off = 0;
+  };
+  std::vector<Config> configs;
+  int one_frames = 0, batch_frames = 0;
+  std::string note;  // why nothing was measured
+};
+
+// footfall-server under valgrind, started with `flags`; its gRPC and viewer addresses from its
+// stdout.
+class CallgrindServer {
+ public:
+  CallgrindServer(const std::filesystem::path& server, const std::filesystem::path& out_dir,
+                  const std::vector<std::string>& flags) {
+    int out[2];
+    if (pipe(out) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(out[1], STDOUT_FILENO);
+      close(out[0]);
+      std::vector<std::string> args = {"valgrind",
+                                       "--tool=callgrind",
+                                       "--instr-atstart=no",
+                                       "--callgrind-out-file=" + (out_dir / "cg.%p").string(),
+                                       "--log-file=" + (out_dir / "valgrind.%p.log").string(),
+                                       server.string()};
+      args.insert(args.end(), flags.begin(), flags.end());
+      std::vector<char*> argv;
+      for (std::string& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execvp("valgrind", argv.data());
+      _exit(127);
+    }
+    close(out[1]);
+    FILE* lines = fdopen(out[0], "r");
+    char line[512];
+    const bool viewer = std::find(flags.begin(), flags.end(), "--viewer") != flags.end();
+    while (std::fgets(line, sizeof(line), lines) != nullptr) {
+      const std::string text(line);
+      if (text.rfind("footfall-server listening on ", 0) == 0) {
+        address_ = text.substr(29, text.find_first_of("\r\n") - 29);
+      } else if (text.rfind("viewer on http://", 0) == 0) {
+        viewer_port_ = std::atoi(text.substr(text.rfind(':') + 1).c_str());
+      }
+      if (!address_.empty() && (!viewer || viewer_port_ > 0)) break;
+    }
+    lines_ = lines;  // kept open: the server writes more, and a closed pipe would kill it
+  }
+  ~CallgrindServer() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      waitpid(pid_, nullptr, 0);
+    }
+    if (lines_ != nullptr) std::fclose(lines_);
+  }
+  bool ok() const { return pid_ > 0 && !address_.empty(); }
+  const std::string& address() const { return address_; }
+  int viewer_port() const { return viewer_port_; }
+  // callgrind_control `command` ("-i on", "-z", "-d") on the server; true when it ran.
+  bool Control(const std::string& command) const {
+    return std::system(
+               fmt::format("callgrind_control {} {} >/dev/null 2>&1", command, pid_).c_str()) == 0;
+  }
+  pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+  FILE* lines_ = nullptr;
+  std::string address_;
+  int viewer_port_ = 0;
+};
+
+// The "totals:" (or "summary:") instruction count of the newest dump in `dir` of `pid`; 0 when
+// none. Removes the dumps, keeping the newest as `keep_as` when that is not empty.
+double LatestDumpInstructions(const std::filesystem::path& dir, pid_t pid,
+                              const std::filesystem::path& keep_as) {
+  const std::string prefix = fmt::format("cg.{}", pid);
+  std::filesystem::path newest;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) == 0 && (newest.empty() || name > newest.filename().string())) {
+      newest = entry.path();
+    }
+  }
+  double total = 0;
+  std::ifstream in(newest);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("totals: ", 0) == 0 || line.rfind("summary: ", 0) == 0) {
+      total = std::atof(line.c_str() + line.find(' ') + 1);
+    }
+  }
+  in.close();
+  if (!keep_as.empty() && !newest.empty()) std::filesystem::copy_file(newest, keep_as);
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().filename().string().rfind(prefix, 0) == 0) std::filesystem::remove(entry);
+  }
+  return total;
+}
+
+// Server instructions per round trip of `frame` on `stream` over `count` round trips (after the
+// warm-up the caller did); 0 on failure.
+double InstructionsPerRoundTrip(const CallgrindServer& server, const std::filesystem::path& dir,
+                                const std::filesystem::path& keep_as, CorrectionStream* stream,
+                                pb::PoseFrame* frame, size_t feet, int count) {
+  double rtt_us = 0;
+  if (!server.Control("-z")) return 0;
+  for (int i = 0; i < count; ++i) {
+    if (!stream->RoundTrip(frame, feet, &rtt_us)) return 0;
+  }
+  if (!server.Control("-d")) return 0;
+  return LatestDumpInstructions(dir, server.pid(), keep_as) / count;
+}
+
+CallgrindFigures MeasureObserveInstructions(const Options& options, pb::PoseFrame* one,
+                                            pb::PoseFrame* batch) {
+  CallgrindFigures out;
+  out.one_frames = options.quick ? 20 : 200;
+  out.batch_frames = options.quick ? 2 : 20;
+  const std::filesystem::path bin = std::filesystem::read_symlink("/proc/self/exe").parent_path();
+  const std::filesystem::path server_path = options.observe_server.empty()
+                                                ? bin / "footfall-server"
+                                                : std::filesystem::path(options.observe_server);
+  std::filesystem::path level = options.level_path;
+  if (level.empty()) level = std::filesystem::path(FOOTFALL_DATA_DIR) / "levels" / "nav_test.obj";
+  if (!std::filesystem::exists(server_path) || !std::filesystem::exists(level) ||
+      std::system("valgrind --version >/dev/null 2>&1") != 0) {
+    out.note = "needs valgrind, footfall-server beside footfall-bench and the level file";
+    return out;
+  }
+  level = std::filesystem::absolute(level);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / fmt::format("footfall-bench-cg-{}", getpid());
+  std::filesystem::create_directories(dir);
+  one->set_level_id("bench");
+  batch->set_level_id("bench");
+  for (const char* name : {"off", "metrics", "viewer", "viewer+browser"}) {
+    const std::string config = name;
+    std::vector<std::string> flags = {"--listen",
+                                      "127.0.0.1:0",
+                                      "--no-demo",
+                                      "--threads",
+                                      "1",
+                                      "--asset-root",
+                                      level.parent_path().string(),
+                                      "--level",
+                                      "bench=" + level.filename().string(),
+                                      "--log-level",
+                                      "warn"};
+    if (config == "metrics") flags.insert(flags.end(), {"--metrics", "127.0.0.1:0"});
+    if (config.rfind("viewer", 0) == 0) flags.insert(flags.end(), {"--viewer", "127.0.0.1:0"});
+    CallgrindServer server(server_path, dir, flags);
+    if (!server.ok()) {
+      out.note = "footfall-server did not start under valgrind";
+      break;
+    }
+    const auto channel = MakeChannel(server.address());
+    CorrectionStream one_stream(channel);
+    CorrectionStream batch_stream(channel);
+    double rtt_us = 0;
+    bool warm = true;
+    for (int i = 0; i < 5; ++i) warm = warm && one_stream.RoundTrip(one, 2, &rtt_us);
+    for (int i = 0; i < 2; ++i)
+      warm = warm && batch_stream.RoundTrip(batch, 2 * kObserveBatch, &rtt_us);
+    std::vector<std::unique_ptr<EventReader>> readers;
+    if (config == "viewer+browser") {  // watches both streams (ids 1 and 2 in a fresh server)
+      for (int id : {1, 2}) {
+        readers.push_back(std::make_unique<EventReader>(
+            server.viewer_port(), "/api/events?stream=" + std::to_string(id)));
+      }
+      std::this_thread::sleep_for(std::chrono::seconds(2));  // both watching
+    }
+    CallgrindFigures::Config c;
+    c.name = config;
+    if (warm && server.Control("-i on")) {
+      const auto keep = [&](const char* what) {
+        if (options.observe_callgrind_dir.empty()) return std::filesystem::path();
+        std::string file = config + "-" + what + ".callgrind";
+        std::replace(file.begin(), file.end(), '+', '-');
+        return std::filesystem::path(options.observe_callgrind_dir) / file;
+      };
+      c.one_ir =
+          InstructionsPerRoundTrip(server, dir, keep("one"), &one_stream, one, 2, out.one_frames);
+      c.batch_ir = InstructionsPerRoundTrip(server, dir, keep("batch"), &batch_stream, batch,
+                                            2 * kObserveBatch, out.batch_frames);
+      server.Control("-i off");
+    }
+    readers.clear();
+    (void)one_stream.Close();
+    (void)batch_stream.Close();
+    if (c.one_ir == 0 || c.batch_ir == 0) out.note = "a callgrind measurement failed";
+    const double off_one = out.configs.empty() ? c.one_ir : out.configs.front().one_ir;
+    const double off_batch = out.configs.empty() ? c.batch_ir : out.configs.front().batch_ir;
+    c.one_over_off = c.one_ir / std::max(off_one, 1.0);
+    c.batch_over_off = c.batch_ir / std::max(off_batch, 1.0);
+    std::fprintf(
+        stderr, "  callgrind %-15s one %.0f Ir/frame (x%.4f); %zu packed %.0f Ir/frame (x%.4f)\n",
+        c.name.c_str(), c.one_ir, c.one_over_off, kObserveBatch, c.batch_ir, c.batch_over_off);
+    out.configs.push_back(c);
+  }
+  std::filesystem::remove_all(dir);
   return out;
 }
 
@@ -1094,6 +1355,17 @@ int Run(const Options& options) {
     std::fprintf(stderr, "observe (metrics and viewer cost) ...\n");
     observe_figures = MeasureObserve(w, options);
   }
+  CallgrindFigures observe_instructions;
+  if (options.Runs("observe") && options.observe_callgrind) {
+    std::fprintf(stderr, "observe under callgrind (instructions per frame) ...\n");
+    pb::PoseFrame one;
+    pb::PoseFrame batch;
+    ObserveFrames(w, options, &one, &batch);
+    observe_instructions = MeasureObserveInstructions(options, &one, &batch);
+    if (!observe_instructions.note.empty()) {
+      std::fprintf(stderr, "  callgrind: %s\n", observe_instructions.note.c_str());
+    }
+  }
   if (options.Runs("build")) {
     std::fprintf(stderr, "level build ...\n");
     level::EmbreeDevice device;
@@ -1251,10 +1523,19 @@ int Run(const Options& options) {
     if (c.name == "off") continue;
     const double limit = c.name == "metrics" ? 1.02 : c.name == "viewer" ? 1.02 : 1.05;
     fmt::print(
-        "  {} p50 <= {:.2f}x off: one character {:.3f}x (CPU {:.3f}x), {} characters {:.3f}x "
-        "(CPU {:.3f}x)  {}\n",
-        c.name, limit, c.one_over_off, c.one_cpu_over_off, kObserveBatch, c.batch_over_off,
-        c.batch_cpu_over_off, Verdict(c.one_over_off <= limit && c.batch_over_off <= limit));
+        "  {} p50 <= {:.2f}x off ({} ABAB pairs, median [quartiles]): one character {:.3f}x "
+        "[{:.3f}, {:.3f}] (CPU {:.3f}x), {} characters {:.3f}x [{:.3f}, {:.3f}] (CPU {:.3f}x)  "
+        "{}\n",
+        c.name, limit, c.pairs, c.one_over_off, c.one_q1, c.one_q3, c.one_cpu_over_off,
+        kObserveBatch, c.batch_over_off, c.batch_q1, c.batch_q3, c.batch_cpu_over_off,
+        Verdict(c.one_over_off <= limit && c.batch_over_off <= limit));
+  }
+  for (const CallgrindFigures::Config& c : observe_instructions.configs) {
+    if (c.name == "off") continue;
+    fmt::print(
+        "  {} server instructions per frame / off (callgrind): one character {:.4f}x, {} "
+        "characters {:.4f}x\n",
+        c.name, c.one_over_off, kObserveBatch, c.batch_over_off);
   }
   fmt::print("\nerrors: {}\n", network.errors);
 
@@ -1378,15 +1659,33 @@ int Run(const Options& options) {
                           {"viewer_event_bytes", observe_figures.viewer_events_bytes},
                           {"configs", Json::array()}};
     for (const ObserveFigures::Config& c : observe_figures.configs) {
-      details["observe"]["configs"].push_back({{"name", c.name},
-                                               {"one_character_rtt_us", Rtt(c.one)},
-                                               {"batch_rtt_us", Rtt(c.batch)},
-                                               {"one_character_over_off_p50", c.one_over_off},
-                                               {"batch_over_off_p50", c.batch_over_off},
-                                               {"one_character_cpu_us", c.one_cpu_us},
-                                               {"batch_cpu_us", c.batch_cpu_us},
-                                               {"one_character_cpu_over_off", c.one_cpu_over_off},
-                                               {"batch_cpu_over_off", c.batch_cpu_over_off}});
+      details["observe"]["configs"].push_back(
+          {{"name", c.name},
+           {"one_character_rtt_us", Rtt(c.one)},
+           {"batch_rtt_us", Rtt(c.batch)},
+           {"one_character_over_off_p50", c.one_over_off},
+           {"batch_over_off_p50", c.batch_over_off},
+           {"one_character_cpu_us", c.one_cpu_us},
+           {"batch_cpu_us", c.batch_cpu_us},
+           {"one_character_cpu_over_off", c.one_cpu_over_off},
+           {"batch_cpu_over_off", c.batch_cpu_over_off},
+           {"pairs", c.pairs},
+           {"one_character_over_off_quartiles", {c.one_q1, c.one_q3}},
+           {"batch_over_off_quartiles", {c.batch_q1, c.batch_q3}},
+           {"one_character_cpu_over_off_quartiles", {c.one_cpu_q1, c.one_cpu_q3}},
+           {"batch_cpu_over_off_quartiles", {c.batch_cpu_q1, c.batch_cpu_q3}}});
+    }
+    details["observe"]["callgrind"] = {{"one_character_frames", observe_instructions.one_frames},
+                                       {"batch_frames", observe_instructions.batch_frames},
+                                       {"note", observe_instructions.note},
+                                       {"configs", Json::array()}};
+    for (const CallgrindFigures::Config& c : observe_instructions.configs) {
+      details["observe"]["callgrind"]["configs"].push_back(
+          {{"name", c.name},
+           {"one_character_instructions", c.one_ir},
+           {"batch_instructions", c.batch_ir},
+           {"one_character_over_off", c.one_over_off},
+           {"batch_over_off", c.batch_over_off}});
     }
     j["details"] = details;
     std::ofstream(options.json_path) << j.dump(2) << "\n";
@@ -1410,8 +1709,18 @@ int main(int argc, char** argv) {
   app.add_option("--algorithm", options.algorithm, "algorithm for the stream and batch frames")
       ->check(CLI::IsMember({"ankle", "toes"}));
   app.add_option("--observe-rounds", options.observe_rounds,
-                 "interleaved rounds of the observe section (metrics and viewer cost)")
+                 "ABAB rounds of the observe section (metrics and viewer cost)")
       ->capture_default_str();
+  app.add_flag("--observe-callgrind", options.observe_callgrind,
+               "observe section: also count footfall-server's instructions per frame under "
+               "valgrind's callgrind for each configuration (about a minute more)");
+  app.add_option("--observe-server", options.observe_server,
+                 "--observe-callgrind: the footfall-server binary (default: beside footfall-bench; "
+                 "to compare two builds)");
+  app.add_option(
+      "--observe-callgrind-dir", options.observe_callgrind_dir,
+      "--observe-callgrind: keep the dumps in this existing folder, CONFIG-one.callgrind "
+      "and CONFIG-batch.callgrind (for callgrind_annotate)");
   app.add_option("--only", options.only, "run only these sections (for profiling)")
       ->check(CLI::IsMember({"rays", "solver", "codec", "network", "build", "observe"}))
       ->delimiter(',');
