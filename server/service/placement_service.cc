@@ -82,6 +82,7 @@ class PlacementService::StreamReactor final
   // `peer` was admitted (PlacementService::Admit); released in OnDone.
   StreamReactor(PlacementService* service, std::string peer)
       : service_(service), peer_(std::move(peer)), session_(service->defaults_, service->limits_) {
+    call_.Start(service_->stream_method_);
     if (service_->feed_ != nullptr) feed_entry_ = service_->feed_->Open(peer_);
     service_->Register(this);
     StartRead(read_->Fresh());
@@ -152,6 +153,7 @@ class PlacementService::StreamReactor final
   }
 
   void OnDone() override {
+    call_.Handled(grpc::StatusCode::CANCELLED);  // only if it never finished (already counted)
     if (feed_entry_) service_->feed_->Close(feed_entry_);
     if (ServiceMetrics* metrics = service_->metrics_) {
       metrics->tracked_characters.fetch_sub(tracked_, std::memory_order_relaxed);
@@ -249,6 +251,7 @@ class PlacementService::StreamReactor final
 
   void FinishOnce(const grpc::Status& status) {
     if (finished_.exchange(true)) return;
+    call_.Handled(status.error_code());
     Finish(status);
   }
 
@@ -273,6 +276,7 @@ class PlacementService::StreamReactor final
   bool shutdown_requested_ = false;
   uint64_t skipped_ = 0;
   std::atomic<bool> finished_{false};
+  CallRecord call_;  // grpc_server_* of this call (metrics on)
 };
 
 PlacementService::PlacementService(level::LevelStore* store, WorkerPool* pool,
@@ -331,12 +335,18 @@ grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame>* PlacementService::S
   // A reactor that finishes at once: the stream is refused with `status`.
   class Refused final : public grpc::ServerBidiReactor<pb::PoseFrame, pb::CorrectionFrame> {
    public:
-    explicit Refused(const grpc::Status& status) { Finish(status); }
+    Refused(const grpc::Status& status, MethodMetrics* method) {
+      CallRecord call;
+      call.Start(method);
+      call.Handled(status.error_code());
+      Finish(status);
+    }
     void OnDone() override { delete this; }
   };
-  if (shutting_down_.load()) return new Refused(ShuttingDown());
+  if (shutting_down_.load()) return new Refused(ShuttingDown(), stream_method_);
   std::string peer = context->peer();
-  if (grpc::Status admitted = Admit(peer); !admitted.ok()) return new Refused(admitted);
+  if (grpc::Status admitted = Admit(peer); !admitted.ok())
+    return new Refused(admitted, stream_method_);
   stats_.streams_opened.fetch_add(1, std::memory_order_relaxed);
   return new StreamReactor(this, std::move(peer));
 }

@@ -53,6 +53,8 @@ class PlacementService final : public ::footfall::v1::FootPlacementService::Call
   void Observe(ServiceMetrics* metrics, FrameFeed* feed) {
     metrics_ = metrics;
     feed_ = feed;
+    stream_method_ =
+        metrics != nullptr ? metrics->grpc.Find(kStreamCorrectionsMethod, "bidi_stream") : nullptr;
   }
 
  private:
@@ -71,6 +73,9 @@ class PlacementService final : public ::footfall::v1::FootPlacementService::Call
   Limits limits_;
   PlacementStats stats_;
   ServiceMetrics* metrics_ = nullptr;
+  // StreamCorrections's gRPC counters, resolved once: its calls are counted here, not by the
+  // interceptor (service_metrics.h kStreamCorrectionsMethod). Null when metrics are off.
+  MethodMetrics* stream_method_ = nullptr;
   FrameFeed* feed_ = nullptr;
   std::atomic<bool> shutting_down_{false};
   std::mutex streams_mutex_;

@@ -2,6 +2,7 @@
 
 #include <absl/synchronization/mutex.h>
 #include <fmt/format.h>
+#include <google/protobuf/descriptor.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/impl/server_builder_option.h>
@@ -42,6 +43,22 @@ void SetServing(grpc::Server* server, bool serving) {
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
   if (health == nullptr) return;
   for (const char* name : kServiceNames) health->SetServingStatus(name, serving);
+}
+
+// Creates the counters of footfall's own methods (from the services' descriptors) before the
+// server starts, so that their calls find them without a lock.
+void PrimeMethods(GrpcMetrics* grpc) {
+  const google::protobuf::DescriptorPool* pool = google::protobuf::DescriptorPool::generated_pool();
+  for (const char* name : kServiceNames) {
+    const google::protobuf::ServiceDescriptor* service =
+        *name != '\0' ? pool->FindServiceByName(name) : nullptr;
+    if (service == nullptr) continue;
+    for (int i = 0; i < service->method_count(); ++i) {
+      const google::protobuf::MethodDescriptor* method = service->method(i);
+      grpc->Prime(fmt::format("/{}/{}", service->full_name(), method->name()),
+                  RpcTypeName(method->client_streaming(), method->server_streaming()));
+    }
+  }
 }
 
 }  // namespace
@@ -94,7 +111,10 @@ core::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerOptions& optio
       std::make_unique<LevelService>(s->store_.get(), options.asset_root, options.limits);
   s->placement_ = std::make_unique<PlacementService>(s->store_.get(), s->pool_.get(),
                                                      options.defaults, options.limits);
-  if (options.record_metrics) s->metrics_ = std::make_unique<ServiceMetrics>();
+  if (options.record_metrics) {
+    s->metrics_ = std::make_unique<ServiceMetrics>();
+    PrimeMethods(&s->metrics_->grpc);
+  }
   if (options.frame_feed) s->feed_ = std::make_unique<FrameFeed>();
   s->placement_->Observe(s->metrics_.get(), s->feed_.get());
 

@@ -1,6 +1,7 @@
 #include "server/service/service_metrics.h"
 
 #include <algorithm>
+#include <cstring>
 #include <tuple>
 
 namespace footfall::service {
@@ -32,33 +33,19 @@ const char* TypeName(grpc::experimental::ServerRpcInfo::Type type) {
 // CANCELLED when gRPC destroys the interceptor with the call.
 class MetricsInterceptor final : public grpc::experimental::Interceptor {
  public:
-  explicit MetricsInterceptor(MethodMetrics* method)
-      : method_(method), start_(std::chrono::steady_clock::now()) {
-    method_->started.fetch_add(1, std::memory_order_relaxed);
-  }
-  ~MetricsInterceptor() override {
-    if (!handled_) Handled(grpc::StatusCode::CANCELLED);
-  }
+  explicit MetricsInterceptor(MethodMetrics* method) { call_.Start(method); }
+  ~MetricsInterceptor() override { call_.Handled(grpc::StatusCode::CANCELLED); }
 
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(
             grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
-      Handled(methods->GetSendStatus().error_code());
+      call_.Handled(methods->GetSendStatus().error_code());
     }
     methods->Proceed();
   }
 
  private:
-  void Handled(grpc::StatusCode code) {
-    handled_ = true;
-    const auto index = static_cast<size_t>(code);
-    method_->handled[index < kGrpcCodeCount ? index : 2].fetch_add(1, std::memory_order_relaxed);
-    method_->handling.Observe(std::chrono::steady_clock::now() - start_);
-  }
-
-  MethodMetrics* method_;
-  std::chrono::steady_clock::time_point start_;
-  bool handled_ = false;
+  CallRecord call_;
 };
 
 }  // namespace
@@ -84,8 +71,25 @@ DurationHistogram::Snapshot DurationHistogram::Read() const {
   return snapshot;
 }
 
-MethodMetrics* GrpcMetrics::Find(std::string_view full_name, std::string_view type) {
+const char* RpcTypeName(bool client_streaming, bool server_streaming) {
+  if (client_streaming) return server_streaming ? "bidi_stream" : "client_stream";
+  return server_streaming ? "server_stream" : "unary";
+}
+
+void GrpcMetrics::Prime(std::string_view full_name, std::string_view type) {
   std::lock_guard lock(mutex_);
+  MethodMetrics* method = FindLocked(full_name, type);
+  auto found = methods_.find(std::string(full_name));
+  if (found != methods_.end()) primed_.emplace(std::string_view(found->first), method);
+}
+
+MethodMetrics* GrpcMetrics::Find(std::string_view full_name, std::string_view type) {
+  if (auto found = primed_.find(full_name); found != primed_.end()) return found->second;
+  std::lock_guard lock(mutex_);
+  return FindLocked(full_name, type);
+}
+
+MethodMetrics* GrpcMetrics::FindLocked(std::string_view full_name, std::string_view type) {
   std::string key(full_name);
   if (auto found = methods_.find(key); found != methods_.end()) return found->second.get();
   if (methods_.size() >= kMaxMethods) {
@@ -146,6 +150,8 @@ void RecordSolvedFrame(ServiceMetrics* metrics, ServiceMetrics::Rpc rpc, const D
 grpc::experimental::Interceptor* MetricsInterceptorFactory::CreateServerInterceptor(
     grpc::experimental::ServerRpcInfo* info) {
   const char* method = info->method();
+  // Its messages skip the interceptor machinery altogether (gRPC adds no interceptor for null).
+  if (method != nullptr && std::strcmp(method, kStreamCorrectionsMethod) == 0) return nullptr;
   return new MetricsInterceptor(
       metrics_->grpc.Find(method != nullptr ? method : "", TypeName(info->type())));
 }

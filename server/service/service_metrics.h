@@ -62,21 +62,33 @@ struct MethodMetrics {
   DurationHistogram handling;  // from the call's arrival to its status being sent
 };
 
-// The per-method table. Lookups take a mutex once per call (not per message). The label set is
-// bounded: past kMaxMethods distinct names (a client calling made-up methods), the rest are
-// counted under method "other".
+// The per-method table. The server's own methods are created before it starts (Prime) and found
+// without a lock; any other name (health, reflection, a made-up method) takes a mutex once per
+// call (not per message). The label set is bounded: past kMaxMethods distinct names (a client
+// calling made-up methods), the rest are counted under method "other".
 class GrpcMetrics {
  public:
   static constexpr size_t kMaxMethods = 64;
+  // Before the server starts only (not thread-safe against Find): creates the counters of
+  // `full_name` ("/package.Service/Method") so that its calls find them without the mutex, and
+  // so that they are exported at 0 before the first call (as go-grpc-prometheus does).
+  void Prime(std::string_view full_name, std::string_view type);
   // `full_name` is "/package.Service/Method".
   MethodMetrics* Find(std::string_view full_name, std::string_view type);
   // Every method seen so far (pointers stay valid for the table's life).
   std::vector<const MethodMetrics*> Methods() const;
 
  private:
+  MethodMetrics* FindLocked(std::string_view full_name, std::string_view type);
+
+  // Read without a lock once the server runs (written by Prime only); keys view methods_'s keys.
+  std::unordered_map<std::string_view, MethodMetrics*> primed_;
   mutable std::mutex mutex_;
   std::unordered_map<std::string, std::unique_ptr<MethodMetrics>> methods_;  // guarded
 };
+
+// The RPC type label of a method ("unary", "client_stream", "server_stream", "bidi_stream").
+const char* RpcTypeName(bool client_streaming, bool server_streaming);
 
 struct ServiceMetrics {
   // By RPC: [0] StreamCorrections frames, [1] Correct calls.
@@ -121,12 +133,44 @@ class CountingGround final : public core::GroundQuery {
   mutable std::atomic<uint64_t> rays_{0};
 };
 
+// The method whose calls the service counts itself (CallRecord) instead of the interceptor:
+// gRPC runs a server's interceptors on every message batch of a call, and a stream carries a
+// frame per batch (about 600 instructions a frame on the one-character stream,
+// docs/PERFORMANCE.md).
+inline constexpr const char* kStreamCorrectionsMethod =
+    "/footfall.v1.FootPlacementService/StreamCorrections";
+
+// One call's grpc_server_started_total, grpc_server_handled_total and
+// grpc_server_handling_seconds, recorded by the code that serves it: started at Start, handled
+// at the first Handled (later ones are ignored). Does nothing without a method (metrics off).
+class CallRecord {
+ public:
+  void Start(MethodMetrics* method) {
+    method_ = method;
+    if (method_ == nullptr) return;
+    start_ = std::chrono::steady_clock::now();
+    method_->started.fetch_add(1, std::memory_order_relaxed);
+  }
+  void Handled(grpc::StatusCode code) {
+    if (method_ == nullptr || handled_.exchange(true, std::memory_order_relaxed)) return;
+    const auto index = static_cast<size_t>(code);
+    method_->handled[index < kGrpcCodeCount ? index : 2].fetch_add(1, std::memory_order_relaxed);
+    method_->handling.Observe(std::chrono::steady_clock::now() - start_);
+  }
+
+ private:
+  MethodMetrics* method_ = nullptr;
+  std::chrono::steady_clock::time_point start_;
+  std::atomic<bool> handled_{false};
+};
+
 // Counts one solved frame of `rpc` (frames, characters and feet solved, character errors, rays).
 void RecordSolvedFrame(ServiceMetrics* metrics, ServiceMetrics::Rpc rpc, const DecodedFrame& frame,
                        uint64_t rays);
 
 // Installs one MetricsInterceptor per call (ServerBuilder::experimental().
-// SetInterceptorCreators). `metrics` must outlive the server.
+// SetInterceptorCreators), except on kStreamCorrectionsMethod (counted by the service). `metrics`
+// must outlive the server.
 class MetricsInterceptorFactory final
     : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:

@@ -26,6 +26,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -922,6 +923,9 @@ struct CallgrindFigures {
     std::string name;
     double one_ir = 0, batch_ir = 0;  // server instructions per round trip
     double one_over_off = 0, batch_over_off = 0;
+    // The application part (ApplicationInstructions), per round trip and over off's.
+    double one_app_ir = 0, batch_app_ir = 0;
+    double one_app_over_off = 0, batch_app_over_off = 0;
   };
   std::vector<Config> configs;
   int one_frames = 0, batch_frames = 0;
@@ -992,10 +996,44 @@ class CallgrindServer {
   int viewer_port_ = 0;
 };
 
-// The "totals:" (or "summary:") instruction count of the newest dump in `dir` of `pid`; 0 when
-// none. Removes the dumps, keeping the newest as `keep_as` when that is not empty.
+// Instructions of a dump outside gRPC core (libgrpc, libgpr), Abseil and the dynamic loader's
+// TLS lookups (callgrind_annotate's per-function self counts, summed): under valgrind, which runs
+// one thread at a time, those are dominated by work that follows the wall clock (pollers, timers,
+// spinning on a lock whose holder cannot run), not the frames. The application path (footfall,
+// protobuf, Embree, gRPC's C++ layer where interceptors run, libc, libstdc++) stays.
+double ApplicationInstructions(const std::filesystem::path& dump) {
+  FILE* annotate = popen(
+      fmt::format("callgrind_annotate --threshold=100 --auto=no '{}' 2>/dev/null", dump.string())
+          .c_str(),
+      "r");
+  if (annotate == nullptr) return 0;
+  double total = 0;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof(buffer), annotate) != nullptr) {
+    std::string line(buffer);
+    while (!line.empty() && (line.back() == '\n' || line.back() == ' ')) line.pop_back();
+    const size_t digits = line.find_first_not_of(' ');
+    if (line.empty() || line.back() != ']' || digits == std::string::npos ||
+        !std::isdigit(static_cast<unsigned char>(line[digits]))) {
+      continue;
+    }
+    std::string count = line.substr(digits, line.find(' ', digits) - digits);
+    std::erase(count, ',');
+    const std::string object = line.substr(line.rfind('/') + 1);
+    const bool grpc_core = object.rfind("libgrpc", 0) == 0 && object.rfind("libgrpc++", 0) != 0;
+    const bool background = grpc_core || object.rfind("libgpr", 0) == 0 ||
+                            object.rfind("libabsl_", 0) == 0 || object.rfind("ld-linux", 0) == 0;
+    if (!background) total += std::atof(count.c_str());
+  }
+  pclose(annotate);
+  return total;
+}
+
+// The "totals:" (or "summary:") instruction count of the newest dump in `dir` of `pid`, and its
+// application part in `application`; 0 when none. Removes the dumps, keeping the newest as
+// `keep_as` when that is not empty.
 double LatestDumpInstructions(const std::filesystem::path& dir, pid_t pid,
-                              const std::filesystem::path& keep_as) {
+                              const std::filesystem::path& keep_as, double* application) {
   const std::string prefix = fmt::format("cg.{}", pid);
   std::filesystem::path newest;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
@@ -1012,6 +1050,7 @@ double LatestDumpInstructions(const std::filesystem::path& dir, pid_t pid,
     }
   }
   in.close();
+  *application = newest.empty() ? 0 : ApplicationInstructions(newest);
   if (!keep_as.empty() && !newest.empty()) std::filesystem::copy_file(newest, keep_as);
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     if (entry.path().filename().string().rfind(prefix, 0) == 0) std::filesystem::remove(entry);
@@ -1023,14 +1062,16 @@ double LatestDumpInstructions(const std::filesystem::path& dir, pid_t pid,
 // warm-up the caller did); 0 on failure.
 double InstructionsPerRoundTrip(const CallgrindServer& server, const std::filesystem::path& dir,
                                 const std::filesystem::path& keep_as, CorrectionStream* stream,
-                                pb::PoseFrame* frame, size_t feet, int count) {
+                                pb::PoseFrame* frame, size_t feet, int count, double* application) {
   double rtt_us = 0;
   if (!server.Control("-z")) return 0;
   for (int i = 0; i < count; ++i) {
     if (!stream->RoundTrip(frame, feet, &rtt_us)) return 0;
   }
   if (!server.Control("-d")) return 0;
-  return LatestDumpInstructions(dir, server.pid(), keep_as) / count;
+  const double total = LatestDumpInstructions(dir, server.pid(), keep_as, application);
+  *application /= count;
+  return total / count;
 }
 
 CallgrindFigures MeasureObserveInstructions(const Options& options, pb::PoseFrame* one,
@@ -1100,10 +1141,10 @@ CallgrindFigures MeasureObserveInstructions(const Options& options, pb::PoseFram
         std::replace(file.begin(), file.end(), '+', '-');
         return std::filesystem::path(options.observe_callgrind_dir) / file;
       };
-      c.one_ir =
-          InstructionsPerRoundTrip(server, dir, keep("one"), &one_stream, one, 2, out.one_frames);
+      c.one_ir = InstructionsPerRoundTrip(server, dir, keep("one"), &one_stream, one, 2,
+                                          out.one_frames, &c.one_app_ir);
       c.batch_ir = InstructionsPerRoundTrip(server, dir, keep("batch"), &batch_stream, batch,
-                                            2 * kObserveBatch, out.batch_frames);
+                                            2 * kObserveBatch, out.batch_frames, &c.batch_app_ir);
       server.Control("-i off");
     }
     readers.clear();
@@ -1114,9 +1155,15 @@ CallgrindFigures MeasureObserveInstructions(const Options& options, pb::PoseFram
     const double off_batch = out.configs.empty() ? c.batch_ir : out.configs.front().batch_ir;
     c.one_over_off = c.one_ir / std::max(off_one, 1.0);
     c.batch_over_off = c.batch_ir / std::max(off_batch, 1.0);
+    const CallgrindFigures::Config& off = out.configs.empty() ? c : out.configs.front();
+    c.one_app_over_off = c.one_app_ir / std::max(off.one_app_ir, 1.0);
+    c.batch_app_over_off = c.batch_app_ir / std::max(off.batch_app_ir, 1.0);
     std::fprintf(
-        stderr, "  callgrind %-15s one %.0f Ir/frame (x%.4f); %zu packed %.0f Ir/frame (x%.4f)\n",
-        c.name.c_str(), c.one_ir, c.one_over_off, kObserveBatch, c.batch_ir, c.batch_over_off);
+        stderr,
+        "  callgrind %-15s one %.0f Ir/frame (x%.4f), application %.0f (x%.4f); %zu packed "
+        "%.0f Ir/frame (x%.4f), application %.0f (x%.4f)\n",
+        c.name.c_str(), c.one_ir, c.one_over_off, c.one_app_ir, c.one_app_over_off, kObserveBatch,
+        c.batch_ir, c.batch_over_off, c.batch_app_ir, c.batch_app_over_off);
     out.configs.push_back(c);
   }
   std::filesystem::remove_all(dir);
@@ -1533,9 +1580,10 @@ int Run(const Options& options) {
   for (const CallgrindFigures::Config& c : observe_instructions.configs) {
     if (c.name == "off") continue;
     fmt::print(
-        "  {} server instructions per frame / off (callgrind): one character {:.4f}x, {} "
-        "characters {:.4f}x\n",
-        c.name, c.one_over_off, kObserveBatch, c.batch_over_off);
+        "  {} server instructions per frame / off (callgrind; whole process, application "
+        "path): one character {:.4f}x, {:.4f}x; {} characters {:.4f}x, {:.4f}x\n",
+        c.name, c.one_over_off, c.one_app_over_off, kObserveBatch, c.batch_over_off,
+        c.batch_app_over_off);
   }
   fmt::print("\nerrors: {}\n", network.errors);
 
@@ -1685,7 +1733,11 @@ int Run(const Options& options) {
            {"one_character_instructions", c.one_ir},
            {"batch_instructions", c.batch_ir},
            {"one_character_over_off", c.one_over_off},
-           {"batch_over_off", c.batch_over_off}});
+           {"batch_over_off", c.batch_over_off},
+           {"one_character_application_instructions", c.one_app_ir},
+           {"batch_application_instructions", c.batch_app_ir},
+           {"one_character_application_over_off", c.one_app_over_off},
+           {"batch_application_over_off", c.batch_app_over_off}});
     }
     j["details"] = details;
     std::ofstream(options.json_path) << j.dump(2) << "\n";
