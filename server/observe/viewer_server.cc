@@ -4,7 +4,10 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -63,48 +66,109 @@ std::string JsonString(const std::string& s) {
   return out + "\"";
 }
 
-void AppendVec(fmt::memory_buffer* out, const glm::vec3& v) {
-  fmt::format_to(std::back_inserter(*out), "{:.4f},{:.4f},{:.4f}", v.x, v.y, v.z);
-}
+// Numbers go out as integers in fixed units (kLengthScale per meter, kWeightScale per unit of a
+// weight; unit quaternions and normals with kLengthScale): formatting an integer costs a few
+// nanoseconds, a fixed-point float through fmt ten times more, and a 1,000-character frame holds
+// about 60,000 numbers (the viewer's CPU per watched 1,000-character frame fell from 5.5 ms to
+// 0.5 ms, docs/PERFORMANCE.md). The page divides them back (viewer.js decodeFrame).
+constexpr double kLengthScale = 1e4;  // 0.1 mm, as the former "{:.4f}" meters
+constexpr double kWeightScale = 1e3;
+
+// Writes JSON numbers as integers (`value` * `scale`, rounded, clamped to +-2^53, the range a
+// JS number holds exactly) straight into a buffer sized for the worst case by the caller.
+class FixedWriter {
+ public:
+  // Characters at most one number takes ("-9007199254740992", "18446744073709551615").
+  static constexpr size_t kMaxNumber = 21;
+  explicit FixedWriter(char* at) : at_(at) {}
+  template <typename Integer>
+  void Int(Integer value) {
+    at_ = std::to_chars(at_, at_ + kMaxNumber, value).ptr;
+  }
+  void Fixed(float value, double scale) {
+    constexpr double kLimit = 9007199254740992.0;  // 2^53
+    const double scaled = static_cast<double>(value) * scale;
+    // NaN fails both comparisons and is written as 0.
+    const double clamped = scaled > -kLimit ? (scaled < kLimit ? scaled : kLimit) : -kLimit;
+    Int(scaled == scaled ? static_cast<int64_t>(clamped + (clamped < 0 ? -0.5 : 0.5)) : 0);
+  }
+  void Vec(const glm::vec3& v) {
+    Fixed(v.x, kLengthScale);
+    Char(',');
+    Fixed(v.y, kLengthScale);
+    Char(',');
+    Fixed(v.z, kLengthScale);
+  }
+  void Quat(const glm::quat& q) {
+    for (const float c : {q.x, q.y, q.z, q.w}) {
+      Char(',');
+      Fixed(c, kLengthScale);
+    }
+  }
+  void Char(char c) { *at_++ = c; }
+  void Text(std::string_view text) {
+    std::memcpy(at_, text.data(), text.size());
+    at_ += text.size();
+  }
+  char* at() const { return at_; }
+
+ private:
+  char* at_;
+};
 
 // Characters: [id (string), root x y z, pelvis offset x y z, first foot, foot count, error 0/1].
 // Feet: [animated x y z, target x y z, ground x y z, normal x y z, ray origin x y z, ray length,
 // weight, contact, grounded 0/1, locked 0/1, animated rotation x y z w, corrected rotation x y z
-// w]. World frame, meters.
+// w]. World frame; lengths in 1/"scale"[0] meters, normals and rotations in 1/"scale"[0], weights
+// in 1/"scale"[1].
 std::string ToJson(uint64_t stream_id, const service::FeedFrame& frame) {
-  fmt::memory_buffer out;
-  auto it = std::back_inserter(out);
-  fmt::format_to(it,
-                 "{{\"stream\":{},\"seq\":{},\"frame_id\":{},\"time_s\":{:.4f},\"level\":{},"
-                 "\"level_version\":{},\"server_time_us\":{},\"characters\":[",
-                 stream_id, frame.sequence, frame.frame_id, frame.time_s,
-                 JsonString(frame.level_id), frame.level_version, frame.server_time_us);
+  std::string out = fmt::format(
+      "{{\"stream\":{},\"seq\":{},\"frame_id\":{},\"time_s\":{:.4f},\"level\":{},"
+      "\"level_version\":{},\"server_time_us\":{},\"scale\":[{},{}],\"characters\":[",
+      stream_id, frame.sequence, frame.frame_id, frame.time_s, JsonString(frame.level_id),
+      frame.level_version, frame.server_time_us, kLengthScale, kWeightScale);
+  // Worst case: 9 numbers and 16 other characters per character, 29 numbers and 32 per foot.
+  const size_t header = out.size();
+  out.resize(header + frame.characters.size() * (9 * FixedWriter::kMaxNumber + 16) +
+             frame.feet.size() * (29 * FixedWriter::kMaxNumber + 32) + 16);
+  FixedWriter w(out.data() + header);
   for (size_t i = 0; i < frame.characters.size(); ++i) {
     const service::FeedCharacter& c = frame.characters[i];
-    fmt::format_to(it, "{}[\"{}\",", i ? "," : "", c.character_id);
-    AppendVec(&out, c.root_m);
-    out.push_back(',');
-    AppendVec(&out, c.pelvis_offset_m);
-    fmt::format_to(it, ",{},{},{}]", c.first_foot, c.foot_count, c.error ? 1 : 0);
+    w.Text(i ? ",[\"" : "[\"");
+    w.Int(c.character_id);
+    w.Text("\",");
+    w.Vec(c.root_m);
+    w.Char(',');
+    w.Vec(c.pelvis_offset_m);
+    w.Char(',');
+    w.Int(c.first_foot);
+    w.Char(',');
+    w.Int(c.foot_count);
+    w.Text(c.error ? ",1]" : ",0]");
   }
-  fmt::format_to(it, "],\"feet\":[");
+  w.Text("],\"feet\":[");
   for (size_t i = 0; i < frame.feet.size(); ++i) {
     const service::FeedFoot& f = frame.feet[i];
-    fmt::format_to(it, "{}[", i ? "," : "");
+    w.Text(i ? ",[" : "[");
     for (const glm::vec3* v :
          {&f.animated_m, &f.target_m, &f.ground_point_m, &f.ground_normal, &f.ray_origin_m}) {
-      AppendVec(&out, *v);
-      out.push_back(',');
+      w.Vec(*v);
+      w.Char(',');
     }
-    fmt::format_to(it, "{:.4f},{:.3f},{:.3f},{},{}", f.ray_length_m, f.weight, f.contact,
-                   f.grounded ? 1 : 0, f.locked ? 1 : 0);
-    for (const glm::quat* q : {&f.animated_rotation, &f.target_rotation}) {
-      fmt::format_to(it, ",{:.4f},{:.4f},{:.4f},{:.4f}", q->x, q->y, q->z, q->w);
-    }
-    out.push_back(']');
+    w.Fixed(f.ray_length_m, kLengthScale);
+    w.Char(',');
+    w.Fixed(f.weight, kWeightScale);
+    w.Char(',');
+    w.Fixed(f.contact, kWeightScale);
+    w.Text(f.grounded ? ",1" : ",0");
+    w.Text(f.locked ? ",1" : ",0");
+    w.Quat(f.animated_rotation);
+    w.Quat(f.target_rotation);
+    w.Char(']');
   }
-  fmt::format_to(it, "]}}");
-  return fmt::to_string(out);
+  w.Text("]}");
+  out.resize(static_cast<size_t>(w.at() - out.data()));
+  return out;
 }
 
 }  // namespace

@@ -276,13 +276,28 @@ function updateFollowList(frame) {
 }
 
 // ---- data ----
+// The server sends numbers as integers in fixed units (viewer_server.cc ToJson): lengths, normals
+// and rotations times scale[0], weights times scale[1]. Back to meters and unit values, in place.
+function decodeFrame(frame) {
+  const [length, weight] = frame.scale || [1, 1];
+  for (const c of frame.characters) {
+    for (let k = 1; k <= 6; ++k) c[k] /= length;
+  }
+  for (const f of frame.feet) {
+    for (let k = 0; k <= 15; ++k) f[k] /= length;
+    f[16] /= weight;
+    f[17] /= weight;
+    for (let k = 20; k <= 27; ++k) f[k] /= length;
+  }
+  return frame;
+}
 function watch(streamId) {
   if (state.events) state.events.close();
   state.streamId = streamId;
   state.history = [];
   state.events = new EventSource('api/events?stream=' + streamId);
   state.events.onmessage = (message) => {
-    const frame = JSON.parse(message.data);
+    const frame = decodeFrame(JSON.parse(message.data));
     state.lastFrame = frame;
     if (state.paused && !state.stepOnce) return;
     state.stepOnce = false;
