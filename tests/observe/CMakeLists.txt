@@ -9,7 +9,7 @@ target_compile_definitions(footfall_metrics_tests PRIVATE
                            FOOTFALL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(footfall_metrics_tests footfall-server)
 footfall_add_test(footfall_viewer_tests
-  SOURCES viewer_isolation_test.cc viewer_browser_test.cc replay_serve_test.cc
+  SOURCES viewer_isolation_test.cc viewer_browser_test.cc viewer_crowd_test.cc replay_serve_test.cc
   LIBS footfall::observe footfall::proto CURL::libcurl nlohmann_json::nlohmann_json
     OpenSSL::Crypto
   LABELS viewer)

@@ -1,7 +1,8 @@
 // Debian's chromium, headless, driven over the DevTools protocol on a pipe
 // (--remote-debugging-pipe: JSON messages separated by NUL bytes on fds 3 and 4), so no
 // WebSocket client or npm package is needed. WebGL renders on SwiftShader
-// (--enable-unsafe-swiftshader). One page, attached with a flat session.
+// (--enable-unsafe-swiftshader). One page attached with a flat session, and more on demand
+// (NewPage: tabs of the same browser, each with its own flat session).
 #pragma once
 
 #include <fcntl.h>
@@ -95,9 +96,16 @@ class Chromium {
   // result; an object with "error" when it failed or timed out.
   nlohmann::json Call(const std::string& method, const nlohmann::json& params, bool browser = true,
                       std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
+    return CallIn(browser ? std::string() : session_, method, params, timeout);
+  }
+
+  // Sends a command to the page session `session` ("" for the browser itself).
+  nlohmann::json CallIn(const std::string& session, const std::string& method,
+                        const nlohmann::json& params,
+                        std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
     const int id = ++last_id_;
     nlohmann::json message = {{"id", id}, {"method", method}, {"params", params}};
-    if (!browser) message["sessionId"] = session_;
+    if (!session.empty()) message["sessionId"] = session;
     const std::string text = message.dump() + '\0';
     if (write(write_fd_, text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
       return {{"error", "write failed"}};
@@ -128,9 +136,39 @@ class Chromium {
 
   // Evaluates `expression` in the page (promises awaited); its value as JSON, or null.
   nlohmann::json Evaluate(const std::string& expression) {
+    return EvaluateIn({"", session_, ""}, expression);
+  }
+
+  // Another page (a tab of the same browser, the size of its window) opened on `url`, with a flat
+  // session on it; empty ids when it failed.
+  struct Page {
+    std::string target_id;
+    std::string session;
+    std::string error;  // the browser's answer when it failed
+  };
+  Page NewPage(const std::string& url) {
+    Page page;
+    const nlohmann::json created = Call("Target.createTarget", {{"url", url}});
+    page.target_id = created.value("targetId", "");
+    if (page.target_id.empty()) {
+      page.error = created.dump();
+      return page;
+    }
+    const nlohmann::json attached =
+        Call("Target.attachToTarget", {{"targetId", page.target_id}, {"flatten", true}});
+    page.session = attached.value("sessionId", "");
+    if (page.session.empty()) page.error = attached.dump();
+    return page;
+  }
+  // Closes a page (its connections with it); true when the browser confirmed.
+  bool ClosePage(const Page& page) {
+    return Call("Target.closeTarget", {{"targetId", page.target_id}}).value("success", false);
+  }
+  // Evaluate in page `page`.
+  nlohmann::json EvaluateIn(const Page& page, const std::string& expression) {
     const nlohmann::json result =
-        Call("Runtime.evaluate",
-             {{"expression", expression}, {"returnByValue", true}, {"awaitPromise", true}}, false);
+        CallIn(page.session, "Runtime.evaluate",
+               {{"expression", expression}, {"returnByValue", true}, {"awaitPromise", true}});
     if (result.contains("error") || result.contains("exceptionDetails")) return nullptr;
     return result["result"].value("value", nlohmann::json());
   }
