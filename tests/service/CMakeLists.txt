@@ -1,7 +1,7 @@
 # Service tests start a real server on port 0 and talk to it through real stubs with deadlines.
 footfall_add_test(footfall_service_tests
   SOURCES level_service_test.cc placement_test.cc placement_demo_test.cc stream_test.cc
-    worker_pool_test.cc hardening_test.cc
+    worker_pool_test.cc hardening_test.cc service_metrics_test.cc
   LIBS footfall::service
   LABELS service)
 footfall_add_test(footfall_server_binary_tests
