@@ -3,7 +3,10 @@
 // protocol, tests/observe/chromium.h) shows a stream's frames while that stream keeps being
 // answered, every frame, none skipped, the answers bit for bit those of the same frames unwatched,
 // and its round trips within a loose bound of the same stream's with no viewer (measured first, in
-// this test). The server and its viewer run in process, on port 0.
+// this test, with the same 20 pages open and rendering but watching nothing: what is compared is
+// what watching adds, not what 20 software-WebGL pages cost a shared machine). The server and its
+// viewer run in process, on port 0. About 85 s at load 25 on 2 cores (most of it the pages
+// loading), so under 60 s only on a quieter machine.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -32,7 +35,7 @@ constexpr int kTabs = 20;
 // Chromium opens at most 6 connections to one host:port per profile, and each EventSource holds
 // one: 4 browsers (processes with their own profiles) of 5 tabs each, one more tab in the first.
 constexpr int kBrowsers = 4;
-constexpr int kFrames = 240;     // per measured run, ~60 Hz
+constexpr int kFrames = 150;     // per measured run, ~60 Hz
 constexpr int kCharacters = 50;  // per frame
 
 // One lockstep run of a stream: its answers (timing field cleared) and round trips (ms).
@@ -159,23 +162,39 @@ TEST_F(ViewerCrowdTest, TwentyChromiumPagesADisconnectAndAStalledReaderLeaveTheS
     ASSERT_TRUE(browsers.back()->ok()) << "chromium " << b << " did not come up";
   }
 
-  // A stream to warm up (the browser starting, the characters' first frames): not compared.
+  // The 20 pages are open and rendering (WebGL in software) for both measured runs, watching
+  // nothing yet, so that both runs share the browsers' load and the comparison shows what watching
+  // adds.
+  std::vector<Chromium::Page> tabs;
+  for (int i = 0; i < kTabs; ++i) {
+    tabs.push_back(browsers[static_cast<size_t>(i % kBrowsers)]->NewPage(Url("/?stream=999")));
+    ASSERT_FALSE(tabs.back().session.empty()) << "tab " << i << ": " << tabs.back().error;
+  }
+  const auto in_tab = [&](int i, const std::string& expression) {
+    return browsers[static_cast<size_t>(i % kBrowsers)]->EvaluateIn(tabs[static_cast<size_t>(i)],
+                                                                    expression);
+  };
+  for (int i = 0; i < kTabs; ++i) {
+    nlohmann::json loaded;
+    for (int k = 0; k < 300 && loaded != true; ++k) {
+      loaded = in_tab(i, "typeof watch === 'function' && window.footfallViewer !== undefined");
+      if (loaded != true) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    ASSERT_EQ(loaded, true) << "tab " << i << " did not load the page";
+  }
+  // A stream to warm up (the characters' first frames): not compared.
   ASSERT_EQ(Run([] {}).errors, 0);
-  // Stream 2: nobody watches.
+  // Stream 2: nobody watches (the pages are open, watching nothing).
   const StreamRun alone = Run([] {});
   ASSERT_EQ(alone.errors, 0);
 
-  // Stream 3: the same frames, watched by 20 tabs, one more tab that closes, and a reader that
-  // never reads, all attached before the measured frames.
-  std::vector<Chromium::Page> tabs;
+  // Stream 3: the same frames, watched by the 20 pages, one more page that closes, and a reader
+  // that never reads, all attached before the measured frames.
   int stalled_fd = -1;
   std::vector<int> shown(kTabs, -1);
   const StreamRun watched = Run([&] {
     const std::string page = Url("/?stream=3");
-    for (int i = 0; i < kTabs; ++i) {
-      tabs.push_back(browsers[static_cast<size_t>(i % kBrowsers)]->NewPage(page));
-      EXPECT_FALSE(tabs.back().session.empty()) << "tab " << i << ": " << tabs.back().error;
-    }
+    for (int i = 0; i < kTabs; ++i) EXPECT_EQ(in_tab(i, "watch(3); true"), true) << "tab " << i;
     const Chromium::Page leaving = browsers[0]->NewPage(page);
     EXPECT_FALSE(leaving.session.empty()) << leaving.error;
     EXPECT_EQ(WaitForWatchers(3, kTabs + 1), kTabs + 1);
@@ -187,10 +206,9 @@ TEST_F(ViewerCrowdTest, TwentyChromiumPagesADisconnectAndAStalledReaderLeaveTheS
   });
   // Every tab showed frames of stream 3 (before it ended).
   for (int i = 0; i < kTabs; ++i) {
-    const nlohmann::json frames = browsers[static_cast<size_t>(i % kBrowsers)]->EvaluateIn(
-        tabs[static_cast<size_t>(i)],
-        "window.footfallViewer && window.footfallViewer.stream === 3 ? "
-        "window.footfallViewer.framesShown : -1");
+    const nlohmann::json frames = in_tab(i,
+                                         "window.footfallViewer && window.footfallViewer.stream "
+                                         "=== 3 ? window.footfallViewer.framesShown : -1");
     shown[static_cast<size_t>(i)] = frames.is_number() ? frames.get<int>() : -1;
   }
   ASSERT_EQ(watched.errors, 0);
