@@ -67,10 +67,10 @@ std::string JsonString(const std::string& s) {
 }
 
 // Numbers go out as integers in fixed units (kLengthScale per meter, kWeightScale per unit of a
-// weight; unit quaternions and normals with kLengthScale): formatting an integer costs a few
-// nanoseconds, a fixed-point float through fmt ten times more, and a 1,000-character frame holds
-// about 60,000 numbers (the viewer's CPU per watched 1,000-character frame fell from 5.5 ms to
-// 0.5 ms, docs/PERFORMANCE.md). The page divides them back (viewer.js decodeFrame).
+// weight; unit quaternions and normals with kLengthScale), written with std::to_chars instead of
+// fmt's fixed-point floats: a 1,000-character frame holds about 60,000 numbers, and serializing one
+// shown frame went from 9.7 M to 4.5 M instructions (callgrind, docs/PERFORMANCE.md). The page
+// divides them back (viewer.js decodeFrame).
 constexpr double kLengthScale = 1e4;  // 0.1 mm, as the former "{:.4f}" meters
 constexpr double kWeightScale = 1e3;
 
