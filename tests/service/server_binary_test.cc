@@ -21,6 +21,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "tests/test_data.h"
+#include "tests/test_time.h"
 
 namespace footfall::testing {
 namespace {
@@ -32,8 +33,10 @@ namespace health = ::grpc::health::v1;
 namespace reflection = ::grpc::reflection::v1alpha;
 namespace pb = ::footfall::v1;
 
+// A deadline `ms` from now, times kWaitScale.
 void SetDeadline(grpc::ClientContext* context, int ms = 10000) {
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(ms));
+  context->set_deadline(std::chrono::system_clock::now() +
+                        std::chrono::milliseconds(ScaledWaitMs(ms)));
 }
 
 // footfall-server as a child process; its stdout is read until it names its address.

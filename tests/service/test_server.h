@@ -15,14 +15,16 @@
 #include "footfall/v1/level.grpc.pb.h"
 #include "footfall/v1/placement.grpc.pb.h"
 #include "server/service/server.h"
+#include "tests/test_time.h"
 
 namespace footfall::testing {
 
 namespace pb = ::footfall::v1;
 
-// Sets a deadline `ms` from now (every test call has one).
+// Sets a deadline `ms` from now, times kWaitScale (every test call has one).
 inline void SetDeadline(grpc::ClientContext* context, int ms = 10000) {
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(ms));
+  context->set_deadline(std::chrono::system_clock::now() +
+                        std::chrono::milliseconds(ScaledWaitMs(ms)));
 }
 
 // A fresh temporary folder, removed with the object.
@@ -61,6 +63,12 @@ class ServerTest : public ::testing::Test {
     options.listen = "127.0.0.1:0";
     options.asset_root = assets_.path();
     options.threads = 2;
+    // The upload watchdog's limits are waits for a client that is sending: scaled like the
+    // deadlines (under TSan, on a machine at load 12, the 50 MB upload once had 30 s between two
+    // chunks and was ended by the default idle limit). A test of the limits sets its own in
+    // Configure, unscaled.
+    options.limits.upload_max_idle_s *= kWaitScale;
+    options.limits.upload_max_open_s *= kWaitScale;
     Configure(&options);
     auto server = service::Server::Start(options);
     ASSERT_TRUE(server.ok()) << server.status().message();
