@@ -1,10 +1,10 @@
 // How long a test waits for work that must finish (a call's deadline, a child process's exit),
 // scaled under ThreadSanitizer. TSan checks every memory access and every synchronisation of the
 // instrumented code (the server, the client and the tests): the same work takes several times
-// as long (measured here: the 50 MB upload, a 1,000-frame stream and a 400-frame stream of 200
-// characters ran past their 60 to 120 s deadlines on a loaded machine). The waits are scaled,
-// never the assertions: what must finish still must, only later. Limits that are the thing
-// under test (an upload's idle timeout, SIGTERM's 2 s) are not waits and are not scaled.
+// as long (seen here: the 50 MB upload and two stream tests ran past their deadlines at load 14;
+// at load 12 the 50 MB upload was ended by the server's 30 s upload idle limit). The waits are
+// scaled, never the assertions: what must finish still must, only later. Limits that are the
+// thing under test (an upload's idle timeout, SIGTERM's 2 s) are not waits and are not scaled.
 #pragma once
 
 #include <chrono>

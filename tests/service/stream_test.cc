@@ -76,8 +76,12 @@ TEST_F(StreamTest, AClientThatSendsFasterThanItReadsGetsTheNewestFramesAndASkipC
   SetDeadline(&context, 60000);
   auto stream = placement_->StreamCorrections(&context);
   constexpr uint64_t kFrames = 400;
+  // 200 characters a frame; under TSan a tenth (kWaitScale), so that each frame costs the
+  // server about what it does uninstrumented: the writer still outruns the paused reader (at
+  // load 12 under TSan, 400 frames of 200 took 631 s, past even the scaled deadline).
+  constexpr int kCharacters = 200 / kWaitScale;
   std::thread writer([&] {
-    for (uint64_t id = 1; id <= kFrames; ++id) stream->Write(WalkFrame("floor", id, 200));
+    for (uint64_t id = 1; id <= kFrames; ++id) stream->Write(WalkFrame("floor", id, kCharacters));
     stream->WritesDone();
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // do not read for a while
