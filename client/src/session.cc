@@ -116,6 +116,7 @@ void SessionCore::StartStream() {
   bool write = false;
   {
     std::lock_guard lock(mutex_);
+    stream->begun = true;
     write = TakeWriteLocked(stream.get());
   }
   if (write) stream->StartWrite(&stream->write);
@@ -156,8 +157,8 @@ void SessionCore::SupervisorLoop() {
 }
 
 bool SessionCore::TakeWriteLocked(StreamReactor* stream) {
-  if (!has_pending_ || shutdown_ || stream != stream_.get() || stream->write_in_flight ||
-      stream->write_broken || stream->read_done) {
+  if (!has_pending_ || shutdown_ || stream != stream_.get() || !stream->begun ||
+      stream->write_in_flight || stream->write_broken || stream->read_done) {
     return false;
   }
   stream->write.Swap(&pending_);

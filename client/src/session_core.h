@@ -56,6 +56,10 @@ class StreamReactor final : public grpc::ClientBidiReactor<pb::PoseFrame, pb::Co
 
   // Guarded by SessionCore::mutex_.
   uint64_t generation = 0;
+  // Begin (StartRead + StartCall) has returned. gRPC's StartCall reads the call's write state
+  // unlocked, so no write may start before it (TSan: StartWrite on an engine thread raced with
+  // StartCall on the supervisor's); a frame submitted meanwhile is written right after Begin.
+  bool begun = false;
   bool write_in_flight = false;
   bool write_broken = false;
   uint64_t settings_acked = 0;  // newest settings version the server applied on this stream
