@@ -813,12 +813,30 @@ bool AimPlantRay(const SolverSettings& settings, const CharacterPlan& plan, cons
   return true;
 }
 
-void ReadPlantHit(const FootWork& w, const GroundHit& hit, FootOutput* o) {
+void ReadPlantHit(const GroundQuery& ground, const FootWork& w, const GroundHit& hit,
+                  FootOutput* o) {
   if (!hit.hit) return;
   o->plant_predicted = true;
   o->plant_point = hit.point;
   o->plant_normal = hit.normal;
   o->plant_time_s = w.plant_time_s;
+  const PartMotion* part = hit.part_id != 0 ? ground.FindPart(hit.part_id) : nullptr;
+  if (part == nullptr) return;
+  // The part's rigid motion over the time to the landing, applied to the hit's tangent plane.
+  const float t = w.plant_time_s;
+  const float turn = glm::length(part->angular_velocity_rps) * t;  // radians
+  const glm::quat spin = turn > 1e-6f
+                             ? glm::angleAxis(turn, part->angular_velocity_rps * (t / turn))
+                             : glm::quat(1.0f, 0, 0, 0);
+  const glm::vec3 moved =
+      part->position + part->velocity_mps * t + spin * (hit.point - part->position);
+  const glm::vec3 normal = glm::normalize(spin * hit.normal);
+  o->plant_normal = normal;
+  if (normal.y >= kMinSupportNormalY) {
+    o->plant_point.y = PlaneHeightAt(moved, normal, hit.point);
+  } else {
+    o->plant_point = moved;  // too steep to stand on: where that point of the part will be
+  }
 }
 
 bool OutputIsFinite(const CharacterOutput& out) {
@@ -1078,7 +1096,8 @@ void CastWithCeilingRule(const GroundQuery& ground, std::span<GroundRay> rays,
         gather_index.span(0, plant_count));
     for (size_t i = 0; i < foot_count; ++i) {
       if (work[i].plant_ray < 0) continue;
-      stage::ReadPlantHit(work[i], hits[plan.plant_base + static_cast<size_t>(work[i].plant_ray)],
+      stage::ReadPlantHit(ground, work[i],
+                          hits[plan.plant_base + static_cast<size_t>(work[i].plant_ray)],
                           &out->feet[i]);
     }
   }

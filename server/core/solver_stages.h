@@ -274,7 +274,12 @@ void StoreRide(const FootWork& w, FootState* fs);
 // against.
 bool AimPlantRay(const SolverSettings& settings, const CharacterPlan& plan, const FootOutput& o,
                  const GroundProbe& probe, FootWork* w, GroundRay* ray, float* max_y);
-void ReadPlantHit(const FootWork& w, const GroundHit& hit, FootOutput* o);
+// The landing ground from that ray's hit. On a movable part (GroundHit.part_id, `ground`'s
+// FindPart) the part moves on until the landing: the plant point is the ground under the same
+// landing spot plant_time_s later (the hit's tangent plane carried by the part's velocity and
+// angular velocity), its normal turned with the part.
+void ReadPlantHit(const GroundQuery& ground, const FootWork& w, const GroundHit& hit,
+                  FootOutput* o);
 
 bool OutputIsFinite(const CharacterOutput& out);
 // The animated pose, unweighted.

@@ -157,6 +157,40 @@ TEST(MovingGroundTest, AFootOnARollingDeckRollsWithIt) {
   ExpectRides(RunRide(Deck, {1.5f, 0.0f, 0.5f}, 8.0));
 }
 
+TEST(MovingGroundTest, PlantPredictionLandsWhereTheRisingElevatorWillBe) {
+  // An elevator floor at y = 1 rising at 0.75 m/s; a swinging foot (contact 0.1) 0.1 m above it
+  // lands in 0.2 s (the default descent, 0.5 m/s), by when the floor is 0.15 m higher.
+  MovingPlane ground;
+  ground.motion.position = {0.0f, 1.0f, 0.0f};
+  ground.motion.velocity_mps = {0.0f, 0.75f, 0.0f};
+  core::SolverSettings settings;
+  settings.algorithm = core::Algorithm::kAnkle;
+  settings.probe_count = 1;
+  const std::vector<core::FootInput> feet = {Foot({0.0f, 1.18f, 0.0f}, YawPitchRoll(0.0f), 0.1f)};
+  const core::FootOutput foot =
+      Solve(ground, settings, Character(feet, {0.0f, 1.0f, 0.0f})).feet[0];
+  ASSERT_TRUE(foot.plant_predicted);
+  EXPECT_NEAR(foot.plant_time_s, 0.2f, 1e-4f);
+  EXPECT_NEAR(foot.plant_point.y, 1.0f + 0.75f * 0.2f, 1e-4f);
+  EXPECT_NEAR(foot.plant_point.x, 0.0f, 1e-5f);  // the same landing spot
+}
+
+TEST(MovingGroundTest, PlantPredictionTurnsTheNormalWithARollingDeck) {
+  // A deck through the origin rolling about +Z at 0.5 rad/s: in the 0.2 s to the landing its
+  // normal turns 0.1 rad.
+  MovingPlane ground;
+  ground.motion.angular_velocity_rps = {0.0f, 0.0f, 0.5f};
+  core::SolverSettings settings;
+  settings.algorithm = core::Algorithm::kAnkle;
+  settings.probe_count = 1;
+  const std::vector<core::FootInput> feet = {Foot({0.0f, 0.18f, 0.0f}, YawPitchRoll(0.0f), 0.1f)};
+  const core::FootOutput foot =
+      Solve(ground, settings, Character(feet, {0.0f, 0.0f, 0.0f})).feet[0];
+  ASSERT_TRUE(foot.plant_predicted);
+  EXPECT_NEAR(AngleDeg(foot.plant_normal, glm::vec3(0, 1, 0)), 0.1f / kRadPerDeg, 1e-2f);
+  EXPECT_LT(foot.plant_normal.x, 0.0f);  // turned about +Z: +Y toward -X
+}
+
 TEST(MovingGroundTest, StaticGroundAnswersPartZeroAndNoVelocity) {
   AnalyticGround ground;
   ground.AddFloor(0.0f);

@@ -548,7 +548,7 @@ TEST(PlantStages, ASwingingFootPredictsItsLandingAheadOfTheRoot) {
   GroundHit hit;
   hit.hit = true;
   hit.point = {0.2f, 0.0f, 0.0f};
-  stage::ReadPlantHit(w, hit, &o);
+  stage::ReadPlantHit(AnalyticGround{}, w, hit, &o);
   EXPECT_TRUE(o.plant_predicted);
   EXPECT_EQ(o.plant_time_s, w.plant_time_s);
   w.contact = 1.0f;  // planted: nothing to predict
